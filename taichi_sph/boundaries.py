@@ -1,0 +1,58 @@
+"""The box walls: damped reflection with a back-step, after the method description.
+
+A particle that has crossed the wall ``x_a = b`` while moving outward has done so
+``t_bounce = (x_a - b) / v_a`` ago (never more than the step ``dt``). It is moved back along its
+velocity by ``(1 - d) t_bounce``, reflected about the wall (``x_a -> 2 b - x_a``), its normal
+velocity reversed, and its whole velocity scaled by the restitution ``d`` (the fraction of
+velocity kept; 0.75 in the reference code). A particle outside but already moving inward is
+only mirrored. Near a corner the back-step along one axis can push a particle across the
+other wall, so the reflections run for ``MAX_REFLECTION_PASSES`` passes; a final clamp onto
+the box is the safety net that keeps every particle inside whatever happens.
+"""
+
+
+import taichi as ti
+
+from .state import DIM
+
+MAX_REFLECTION_PASSES = 2
+"""Reflection passes per step: one per wall a particle can cross at a corner."""
+
+
+@ti.func
+def reflect(x, v, axis: ti.template(), b, d, dt):
+    """Damped reflection of ``(x, v)`` about the wall ``x[axis] = b``; returns the new pair."""
+    xn = x
+    vn = v
+    if vn[axis] * (xn[axis] - b) > 0:  # moving outward: it crossed within this step
+        t_bounce = ti.min((xn[axis] - b) / vn[axis], dt)
+        xn -= vn * (1.0 - d) * t_bounce
+        xn[axis] = 2.0 * b - xn[axis]
+        vn[axis] = -vn[axis]
+        vn *= d
+    else:
+        xn[axis] = 2.0 * b - xn[axis]
+    return xn, vn
+
+
+@ti.kernel
+def collide_walls(
+    state: ti.template(),
+    n: ti.i32,
+    lower: ti.types.vector(DIM, float),
+    upper: ti.types.vector(DIM, float),
+    restitution: float,
+    dt: float,
+):
+    """Keep the ``n`` live particles inside the box ``lower``-``upper`` (m)."""
+    for i in range(n):
+        x = state.x[i]
+        v = state.v[i]
+        for _ in ti.static(range(MAX_REFLECTION_PASSES)):
+            for axis in ti.static(range(DIM)):
+                if x[axis] < lower[axis]:
+                    x, v = reflect(x, v, axis, lower[axis], restitution, dt)
+                elif x[axis] > upper[axis]:
+                    x, v = reflect(x, v, axis, upper[axis], restitution, dt)
+        state.x[i] = ti.max(lower, ti.min(upper, x))
+        state.v[i] = v

@@ -1,0 +1,57 @@
+"""Reductions over the particles: health (non-finite values, top speed), momentum, energy."""
+
+
+import taichi as ti
+
+from .state import DIM
+
+
+@ti.kernel
+def count_non_finite(state: ti.template(), n: ti.i32) -> ti.i32:
+    """Number of particles whose position or velocity holds a NaN or an infinity."""
+    bad = 0
+    for i in range(n):
+        ok = True
+        for axis in ti.static(range(DIM)):
+            for value in ti.static((state.x[i][axis], state.v[i][axis])):
+                if ti.math.isnan(value) or ti.math.isinf(value):
+                    ok = False
+        if not ok:
+            bad += 1
+    return bad
+
+
+@ti.kernel
+def max_speed_squared(state: ti.template(), n: ti.i32) -> float:
+    """``max_i |v_i|^2`` (m^2/s^2)."""
+    top = ti.cast(0.0, float)
+    for i in range(n):
+        ti.atomic_max(top, state.v[i].norm_sqr())
+    return top
+
+
+@ti.kernel
+def momentum(state: ti.template(), model: ti.template(), n: ti.i32) -> ti.types.vector(DIM, float):
+    """Total momentum ``sum_i m_i v_i`` (kg m/s)."""
+    total = ti.Vector.zero(float, DIM)
+    for i in range(n):
+        total += model.mass[state.group[i]] * state.v[i]
+    return total
+
+
+@ti.kernel
+def kinetic_energy(state: ti.template(), model: ti.template(), n: ti.i32) -> float:
+    """``sum_i m_i |v_i|^2 / 2`` (J per unit depth)."""
+    total = ti.cast(0.0, float)
+    for i in range(n):
+        total += 0.5 * model.mass[state.group[i]] * state.v[i].norm_sqr()
+    return total
+
+
+@ti.kernel
+def potential_energy(state: ti.template(), model: ti.template(), n: ti.i32) -> float:
+    """``-sum_i m_i g . x_i`` (J per unit depth), zero at the origin."""
+    total = ti.cast(0.0, float)
+    for i in range(n):
+        total -= model.mass[state.group[i]] * model.gravity[None].dot(state.x[i])
+    return total

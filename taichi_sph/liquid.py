@@ -1,0 +1,77 @@
+"""The method's Python-side objects: a liquid particle and the group of liquid it belongs to."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+Colour = tuple[float, float, float]
+
+
+def parse_colour(value: str | tuple[float, ...] | list[float]) -> Colour:
+    """An RGB triple in [0, 1] from ``"#rrggbb"`` or a sequence of three numbers in [0, 1]."""
+    if isinstance(value, str):
+        text = value.strip().lstrip("#")
+        if len(text) != 6 or any(c not in "0123456789abcdefABCDEF" for c in text):
+            raise ValueError(f"colour must be '#rrggbb' or three numbers in [0, 1], got {value!r}")
+        return tuple(int(text[k : k + 2], 16) / 255.0 for k in (0, 2, 4))  # type: ignore[return-value]
+    rgb = tuple(float(c) for c in value)
+    if len(rgb) != 3 or not all(0.0 <= c <= 1.0 for c in rgb):
+        raise ValueError(f"colour must be '#rrggbb' or three numbers in [0, 1], got {value!r}")
+    return rgb  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class LiquidGroup:
+    """The properties shared by every particle of one liquid.
+
+    Units are those of the 2D method: densities in kg/m^2, masses in kg (per unit depth),
+    ``bulk_modulus`` ``k`` in m^2/s^2 with pressure ``p = k (rho - rho_0)`` and sound speed
+    ``c = sqrt(k)``, ``viscosity`` ``mu`` in kg/s (the 2D dynamic viscosity).
+
+    ``particle_mass=None`` lets :class:`~taichi_sph.ParticleSystem` choose the mass that makes
+    the initial particles' density equal ``reference_density`` in the least-squares sense.
+    """
+
+    name: str
+    reference_density: float
+    bulk_modulus: float
+    viscosity: float
+    particle_mass: float | None = None
+    colour: Colour | str = "#2f7fd8"
+    rgb: Colour = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ValueError("LiquidGroup.name must not be empty")
+        checks = (
+            ("reference_density", self.reference_density, False),
+            ("bulk_modulus", self.bulk_modulus, False),
+            ("viscosity", self.viscosity, True),
+        )
+        for key, value, zero_ok in checks:
+            if not math.isfinite(value) or value < 0 or (value == 0 and not zero_ok):
+                rule = "must be >= 0" if zero_ok else "must be > 0"
+                raise ValueError(f"LiquidGroup.{key} {rule}, got {value!r}")
+        if self.particle_mass is not None and not (
+            math.isfinite(self.particle_mass) and self.particle_mass > 0
+        ):
+            raise ValueError(f"LiquidGroup.particle_mass must be > 0, got {self.particle_mass!r}")
+        object.__setattr__(self, "rgb", parse_colour(self.colour))
+
+    @property
+    def sound_speed(self) -> float:
+        """``c = sqrt(k)`` in m/s, from ``p = k (rho - rho_0)``."""
+        return math.sqrt(self.bulk_modulus)
+
+
+@dataclass(frozen=True)
+class Liquid:
+    """One liquid particle, as the method describes it: position, velocity, acceleration."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    group: str

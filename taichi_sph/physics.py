@@ -1,0 +1,84 @@
+"""SPH physics of the method description (after Mueller, Charypar & Gross 2003, 2D form).
+
+Density (the particle itself included, pairs with ``r_ij < h``)::
+
+    rho_i = 4 / (pi h^8) sum_j m_j (h^2 - r_ij^2)^3
+
+Acceleration, with ``q_ij = r_ij / h``, ``p = k (rho - rho_0)`` per group::
+
+    a_i = (1 / rho_i) sum_j f_ij + g
+    f_ij = m_j / (pi h^4 rho_j) (1 - q_ij)
+           [15 (p_i + p_j) (1 - q_ij) / q_ij x_ij - 40 mu_ij v_ij]
+
+With one group ``p_i + p_j = k (rho_i + rho_j - 2 rho_0)`` and ``mu_ij = mu``: the method's
+equation term by term. The bracket is the symmetric pressure force with the spiky gradient and
+Mueller's viscosity Laplacian (see :mod:`taichi_sph.smoothing`); ``(1 - q)/q x_ij`` is computed
+as ``(1 - q) h x_ij / r`` and taken as zero for coincident particles. Between groups
+``mu_ij`` is the arithmetic mean of the two viscosities.
+"""
+
+
+import math
+
+import taichi as ti
+
+from .smoothing import w_poly6
+from .state import DIM
+from .spatial_hash import for_each_neighbour
+
+PRESSURE_FACTOR = 15.0
+"""The method's pressure coefficient: ``15 = 30 / 2`` from the 2D spiky gradient."""
+VISCOSITY_FACTOR = 40.0
+"""The method's viscosity coefficient: the 2D viscosity-Laplacian normalisation times pi."""
+
+
+@ti.func
+def density_term(state: ti.template(), model: ti.template(), i, j, x_ij, r2, acc: ti.template()):
+    """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``."""
+    acc += model.mass[state.group[j]] * w_poly6(r2, model.h[None])
+
+
+@ti.func
+def pressure(model: ti.template(), g, rho):
+    """Equation of state ``p = k (rho - rho_0)`` of group ``g``."""
+    return model.k[g] * (rho - model.rho0[g])
+
+
+@ti.func
+def force_term(state: ti.template(), model: ti.template(), i, j, x_ij, r2, acc: ti.template()):
+    """The method's ``f_ij`` (force per unit area): pressure plus viscosity; zero for ``j = i``."""
+    if j != i:
+        h = model.h[None]
+        r = ti.sqrt(r2)
+        one_minus_q = 1.0 - r / h
+        gi = state.group[i]
+        gj = state.group[j]
+        rho_j = state.rho[j]
+        p_sum = pressure(model, gi, state.rho[i]) + pressure(model, gj, rho_j)
+        mu_ij = 0.5 * (model.mu[gi] + model.mu[gj])
+        push = ti.zero(x_ij)
+        if r > 0:
+            push = PRESSURE_FACTOR * p_sum * one_minus_q * h / r * x_ij
+        v_ij = state.v[i] - state.v[j]
+        scale = model.mass[gj] / (math.pi * h**4 * rho_j) * one_minus_q
+        acc += scale * (push - VISCOSITY_FACTOR * mu_ij * v_ij)
+
+
+@ti.kernel
+def compute_density(state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32):
+    """``rho_i`` for the ``n`` live particles (the hash must be current)."""
+    for i in range(n):
+        rho = ti.cast(0.0, float)
+        for_each_neighbour(grid, state, model, i, density_term, rho)
+        state.rho[i] = rho
+
+
+@ti.kernel
+def compute_acceleration(
+    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32
+):
+    """``a_i = (1 / rho_i) sum_j f_ij + g`` for the ``n`` live particles."""
+    for i in range(n):
+        f = ti.Vector.zero(float, DIM)
+        for_each_neighbour(grid, state, model, i, force_term, f)
+        state.a[i] = f / state.rho[i] + model.gravity[None]

@@ -1,0 +1,84 @@
+"""Taichi start-up: the one place where ``ti.init`` is called, never at import."""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+import taichi as ti
+
+ARCHES = ("cpu", "gpu", "cuda", "vulkan", "metal")
+PRECISIONS = ("f32", "f64")
+ARCH_ENV = "TAICHI_SPH_ARCH"
+"""Environment variable read by :func:`default_arch` (the test suite uses it to pick a GPU)."""
+
+
+class RuntimeSetupError(RuntimeError):
+    """The requested Taichi backend cannot be started on this machine."""
+
+
+@dataclass(frozen=True)
+class Runtime:
+    """What :func:`init` started: the backend actually in use and the float precision."""
+
+    requested_arch: str
+    arch: str
+    precision: str
+    fell_back: bool
+
+
+_current: Runtime | None = None
+
+
+def default_arch() -> str:
+    """The arch named by ``$TAICHI_SPH_ARCH``, else ``"cpu"``."""
+    arch = os.environ.get(ARCH_ENV, "cpu").strip().lower() or "cpu"
+    if arch not in ARCHES:
+        raise RuntimeSetupError(f"${ARCH_ENV}={arch!r} is not one of {', '.join(ARCHES)}")
+    return arch
+
+
+def _arch_name(arch: object) -> str:
+    name = str(arch).rsplit(".", 1)[-1]
+    return "cpu" if name in ("x64", "arm64") else name
+
+
+def init(arch: str = "cpu", precision: str = "f32", *, quiet: bool = False, **ti_kwargs) -> Runtime:
+    """Start Taichi on ``arch`` (cpu, gpu, cuda, vulkan, metal) with floats of ``precision``.
+
+    ``gpu`` takes whichever GPU backend exists and falls back to the CPU with one line on
+    stderr; a named GPU backend that is not available raises :class:`RuntimeSetupError`.
+    Calling it again restarts Taichi, which frees every field created before.
+    """
+    global _current
+    if arch not in ARCHES:
+        raise RuntimeSetupError(f"unknown arch {arch!r}; choose one of {', '.join(ARCHES)}")
+    if precision not in PRECISIONS:
+        raise RuntimeSetupError(f"unknown precision {precision!r}; choose f32 or f64")
+    ti_kwargs.setdefault("log_level", ti.WARN)
+    ti_kwargs.setdefault("offline_cache", True)
+    fp = ti.f32 if precision == "f32" else ti.f64
+    ti.init(arch=getattr(ti, arch), default_fp=fp, default_ip=ti.i32, **ti_kwargs)
+    actual = _arch_name(ti.lang.impl.current_cfg().arch)
+    fell_back = arch != "cpu" and actual == "cpu"
+    if fell_back and arch != "gpu":
+        ti.reset()
+        _current = None
+        raise RuntimeSetupError(f"arch {arch!r} is not available on this machine; try --arch cpu")
+    if fell_back and not quiet:
+        print("taichi_sph: no GPU backend is available, running on the CPU", file=sys.stderr)
+    _current = Runtime(requested_arch=arch, arch=actual, precision=precision, fell_back=fell_back)
+    return _current
+
+
+def current() -> Runtime:
+    """The running :class:`Runtime`, starting the default one (CPU, f32) if none is running."""
+    if _current is None:
+        return init(default_arch(), "f32", quiet=True)
+    return _current
+
+
+def is_running() -> bool:
+    """Whether :func:`init` has started Taichi."""
+    return _current is not None

@@ -1,0 +1,202 @@
+"""Spatial hash rebuilt every step: counting sort of particles into hashed cells.
+
+Space is cut into square cells of side ``cell_size >= h``. A cell's integer coordinates
+``(cx, cy)`` (padded by one cell on every side of the domain) give its linear id
+``(cx + 1) + (cy + 1) (nx + 2)``, and its bucket is ``id & (table_size - 1)``. The table has a
+power-of-two size of about twice the particle capacity, or the number of padded cells if that
+is smaller, so memory grows with the number of particles and never with the domain's size.
+
+When every padded cell has a bucket of its own (``dense``), a row of three neighbouring cells
+is three consecutive buckets, hence one contiguous run of sorted particles. Otherwise distinct
+cells may share a bucket; the visitor then skips buckets already visited, and the distance test
+``r < h`` rejects particles of the far cells that share a bucket, so no pair is missed or
+counted twice. There is no per-cell capacity: a bucket holds any number of particles.
+
+Rebuild (every step): count particles per bucket with atomics, exclusive prefix sum, scatter,
+sort each bucket by stable particle id (so results do not depend on thread timing), then
+reorder all particle data by bucket (:func:`taichi_sph.state.permute`) for memory locality.
+"""
+
+
+import math
+
+import taichi as ti
+
+from .state import DIM, ParticleState, permute
+
+MIN_TABLE_SIZE = 16
+"""Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
+
+
+def _next_pow2(n: int) -> int:
+    return 1 << max(0, math.ceil(math.log2(max(1, n))))
+
+
+@ti.data_oriented
+class SpatialHash:
+    """Bucketed cell list over the domain ``lower``-``upper`` (m) for up to ``capacity`` particles.
+
+    Fields: ``count[b]``, ``start[b]`` (particles per bucket and the first sorted slot of bucket
+    ``b``), and per particle ``bucket``, ``rank`` (slot within its bucket) and ``order``
+    (the old index of the particle that goes to each sorted slot).
+    """
+
+    def __init__(self, capacity: int, lower, upper, cell_size: float):
+        if not cell_size > 0:
+            raise ValueError(f"cell_size must be > 0, got {cell_size!r}")
+        self.capacity = int(capacity)
+        self.cell_size = float(cell_size)
+        self.inv_cell = 1.0 / self.cell_size
+        self.x0 = float(lower[0])
+        self.y0 = float(lower[1])
+        self.nx = int(math.floor((upper[0] - lower[0]) * self.inv_cell)) + 1
+        self.ny = int(math.floor((upper[1] - lower[1]) * self.inv_cell)) + 1
+        padded_cells = (self.nx + 2) * (self.ny + 2)
+        wanted = min(2 * self.capacity, padded_cells)
+        self.table_size = _next_pow2(max(MIN_TABLE_SIZE, wanted))
+        self.mask = self.table_size - 1
+        self.dense = padded_cells <= self.table_size
+        self.chunk = _next_pow2(math.isqrt(self.table_size))
+        self.n_chunks = self.table_size // self.chunk
+        self.count = ti.field(ti.i32)
+        self.start = ti.field(ti.i32)
+        self.chunk_sum = ti.field(ti.i32)
+        self.bucket = ti.field(ti.i32)
+        self.rank = ti.field(ti.i32)
+        self.order = ti.field(ti.i32)
+        builder = ti.FieldsBuilder()
+        builder.dense(ti.i, self.table_size).place(self.count, self.start)
+        builder.dense(ti.i, self.n_chunks).place(self.chunk_sum)
+        builder.dense(ti.i, self.capacity).place(self.bucket, self.rank, self.order)
+        self._tree = builder.finalize()
+
+    def destroy(self) -> None:
+        """Free the hash's memory."""
+        self._tree.destroy()
+
+    def bytes_per_particle(self) -> float:
+        """Hash memory in bytes per particle of capacity."""
+        total = 4 * (2 * self.table_size + self.n_chunks + 3 * self.capacity)
+        return total / max(1, self.capacity)
+
+    @ti.func
+    def cell_of(self, x):
+        """Integer cell coordinates of position ``x``."""
+        origin = ti.Vector([self.x0, self.y0])
+        return ti.floor((x - origin) * self.inv_cell, ti.i32)
+
+    @ti.func
+    def bucket_of(self, c):
+        """Bucket of the cell with integer coordinates ``c`` (any cell, even outside)."""
+        return ((c[0] + 1) + (c[1] + 1) * (self.nx + 2)) & self.mask
+
+    def rebuild(self, state: ParticleState, n: int) -> None:
+        """Sort the ``n`` live particles of ``state`` by bucket and reorder their data."""
+        if n == 0:
+            return
+        _count_particles(self, state, n)
+        _exclusive_scan(self)
+        _scatter(self, n)
+        _sort_buckets_by_id(self, state)
+        permute(state, self.order, n)
+
+
+@ti.kernel
+def _count_particles(grid: ti.template(), state: ti.template(), n: ti.i32):
+    for b in grid.count:
+        grid.count[b] = 0
+    for i in range(n):
+        b = grid.bucket_of(grid.cell_of(state.x[i]))
+        grid.bucket[i] = b
+        grid.rank[i] = ti.atomic_add(grid.count[b], 1)
+
+
+@ti.kernel
+def _exclusive_scan(grid: ti.template()):
+    """``start[b] = sum(count[:b])`` in three passes: per chunk, over chunks, add offsets."""
+    for c in range(grid.n_chunks):
+        running = 0
+        for k in range(c * grid.chunk, (c + 1) * grid.chunk):
+            grid.start[k] = running
+            running += grid.count[k]
+        grid.chunk_sum[c] = running
+    ti.loop_config(serialize=True)
+    for c in range(grid.n_chunks):
+        if c > 0:
+            grid.chunk_sum[c] += grid.chunk_sum[c - 1]
+    for k in range(grid.table_size):
+        c = k // grid.chunk
+        if c > 0:
+            grid.start[k] += grid.chunk_sum[c - 1]
+
+
+@ti.kernel
+def _scatter(grid: ti.template(), n: ti.i32):
+    for i in range(n):
+        grid.order[grid.start[grid.bucket[i]] + grid.rank[i]] = i
+
+
+@ti.kernel
+def _sort_buckets_by_id(grid: ti.template(), state: ti.template()):
+    """Insertion-sort each bucket's slots by stable id (buckets hold a handful of particles)."""
+    for b in range(grid.table_size):
+        first = grid.start[b]
+        for k in range(first + 1, first + grid.count[b]):
+            moving = grid.order[k]
+            key = state.pid[moving]
+            m = k
+            while m > first and state.pid[grid.order[m - 1]] > key:
+                grid.order[m] = grid.order[m - 1]
+                m -= 1
+            grid.order[m] = moving
+
+
+@ti.func
+def _visit_run(
+    state: ti.template(), model: ti.template(), i, xi, h2, begin, end, task: ti.template(),
+    acc: ti.template(),
+):
+    for j in range(begin, end):
+        x_ij = xi - state.x[j]
+        r2 = x_ij.dot(x_ij)
+        if r2 < h2:
+            task(state, model, i, j, x_ij, r2, acc)
+
+
+@ti.func
+def for_each_neighbour(
+    grid: ti.template(), state: ti.template(), model: ti.template(), i, task: ti.template(),
+    acc: ti.template(),
+):
+    """Call ``task(state, model, i, j, x_ij, r2, acc)`` for every particle ``j`` (``i`` itself
+    included) with ``r2 = |x_i - x_j|^2 < h^2``, ``h = model.h``; the hash must have been
+    rebuilt on ``state.x``.
+
+    The one neighbour visitor: every per-pair physics term is a ``@ti.func`` handed to it, and
+    ``acc`` (a local scalar or vector, passed by reference) accumulates its result.
+    """
+    xi = state.x[i]
+    h = model.h[None]
+    h2 = h * h
+    c = grid.cell_of(xi)
+    if ti.static(grid.dense):
+        for dy in ti.static(range(-1, 2)):
+            first = grid.bucket_of(c + ti.Vector([-1, dy]))
+            last = first + 2
+            end = grid.start[last] + grid.count[last]
+            _visit_run(state, model, i, xi, h2, grid.start[first], end, task, acc)
+    else:
+        seen = ti.Vector([-1] * 9, ti.i32)
+        for s in ti.static(range(9)):
+            b = grid.bucket_of(c + ti.Vector([s % 3 - 1, s // 3 - 1]))
+            fresh = True
+            for e in ti.static(range(s)):
+                if seen[e] == b:
+                    fresh = False
+            seen[s] = b
+            if fresh:
+                first = grid.start[b]
+                _visit_run(state, model, i, xi, h2, first, first + grid.count[b], task, acc)
+
+
+__all__ = ["DIM", "SpatialHash", "for_each_neighbour"]

@@ -1,0 +1,111 @@
+"""Particle state on Taichi fields: per-particle arrays and the per-group parameter table.
+
+Every per-particle field has ``capacity`` entries; entries ``0 .. n-1`` are live. The spatial
+hash reorders particles by cell each step, so entry ``k`` holds the particle whose stable id
+(its index in order of :meth:`ParticleSystem.add_particles`) is ``pid[k]``.
+"""
+
+
+import numpy as np
+import taichi as ti
+
+DIM = 2
+"""Spatial dimension; loops over axes use ``ti.static(range(DIM))``."""
+
+
+@ti.data_oriented
+class ParticleState:
+    """Dynamic per-particle fields.
+
+    ``x``, ``v``, ``a``: position (m), velocity (m/s), acceleration (m/s^2), vectors of ``DIM``.
+    ``rho``: density (kg/m^2). ``group``: index into the :class:`GroupTable` (i32).
+    ``pid``: stable particle id (i32). The ``*_buf`` twins are scratch space for reordering.
+    """
+
+    def __init__(self, capacity: int):
+        self.capacity = int(capacity)
+        self.x = ti.Vector.field(DIM, float)
+        self.v = ti.Vector.field(DIM, float)
+        self.a = ti.Vector.field(DIM, float)
+        self.rho = ti.field(float)
+        self.group = ti.field(ti.i32)
+        self.pid = ti.field(ti.i32)
+        self.x_buf = ti.Vector.field(DIM, float)
+        self.v_buf = ti.Vector.field(DIM, float)
+        self.a_buf = ti.Vector.field(DIM, float)
+        self.rho_buf = ti.field(float)
+        self.group_buf = ti.field(ti.i32)
+        self.pid_buf = ti.field(ti.i32)
+        builder = ti.FieldsBuilder()
+        builder.dense(ti.i, self.capacity).place(
+            self.x, self.v, self.a, self.rho, self.group, self.pid
+        )
+        builder.dense(ti.i, self.capacity).place(
+            self.x_buf, self.v_buf, self.a_buf, self.rho_buf, self.group_buf, self.pid_buf
+        )
+        self._tree = builder.finalize()
+
+    def destroy(self) -> None:
+        """Free the fields' memory; the state must not be used afterwards."""
+        self._tree.destroy()
+
+    def bytes_per_particle(self) -> int:
+        """Memory of all per-particle fields, in bytes per particle of capacity."""
+        real = np.dtype(_np_real()).itemsize
+        return 2 * (3 * DIM * real + real + 4 + 4)
+
+
+@ti.kernel
+def permute(state: ti.template(), order: ti.template(), n: ti.i32):
+    """Reorder particles so that new entry ``k`` is old entry ``order[k]`` (a permutation)."""
+    for k in range(n):
+        old = order[k]
+        state.x_buf[k] = state.x[old]
+        state.v_buf[k] = state.v[old]
+        state.a_buf[k] = state.a[old]
+        state.rho_buf[k] = state.rho[old]
+        state.group_buf[k] = state.group[old]
+        state.pid_buf[k] = state.pid[old]
+    for k in range(n):
+        state.x[k] = state.x_buf[k]
+        state.v[k] = state.v_buf[k]
+        state.a[k] = state.a_buf[k]
+        state.rho[k] = state.rho_buf[k]
+        state.group[k] = state.group_buf[k]
+        state.pid[k] = state.pid_buf[k]
+
+
+@ti.data_oriented
+class Model:
+    """Static parameters that kernels read: one entry per :class:`~taichi_sph.LiquidGroup`
+    (``mass`` in kg, ``rho0`` reference density in kg/m^2, ``k`` bulk modulus in m^2/s^2,
+    ``mu`` viscosity in kg/s), and the smoothing length ``h`` (m) and ``gravity`` (m/s^2).
+    """
+
+    def __init__(self, n_groups: int):
+        self.n_groups = int(n_groups)
+        self.mass = ti.field(float)
+        self.rho0 = ti.field(float)
+        self.k = ti.field(float)
+        self.mu = ti.field(float)
+        self.h = ti.field(float)
+        self.gravity = ti.Vector.field(DIM, float)
+        builder = ti.FieldsBuilder()
+        builder.dense(ti.i, self.n_groups).place(self.mass, self.rho0, self.k, self.mu)
+        builder.place(self.h, self.gravity)
+        self._tree = builder.finalize()
+
+    def destroy(self) -> None:
+        """Free the parameter fields."""
+        self._tree.destroy()
+
+    def load(self, *, mass, rho0, k, mu, h: float, gravity) -> None:
+        """Set every parameter: four arrays of shape (n_groups,), ``h`` and ``gravity`` (2,)."""
+        for fld, values in ((self.mass, mass), (self.rho0, rho0), (self.k, k), (self.mu, mu)):
+            fld.from_numpy(np.asarray(values, dtype=np.float64).astype(_np_real()))
+        self.h[None] = float(h)
+        self.gravity[None] = [float(g) for g in gravity]
+
+
+def _np_real() -> type:
+    return np.float64 if ti.lang.impl.get_runtime().default_fp == ti.f64 else np.float32

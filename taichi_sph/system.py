@@ -1,0 +1,361 @@
+"""The particle system: owns state, model, hash and walls, and steps them as the method says."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import diagnostics, runtime
+from .boundaries import collide_walls
+from .integrate import drift, kick
+from .liquid import Liquid, LiquidGroup
+from .physics import compute_acceleration, compute_density
+from .spatial_hash import SpatialHash
+from .state import DIM, Model, ParticleState
+from .timestep import StepLimit, stable_step
+
+
+class ParticleSystem:
+    """Liquid groups in a rectangular tank, stepped by the method description's four phases.
+
+    ``domain=((x0, y0), (x1, y1))`` is the box (m) whose walls reflect particles with
+    ``wall_restitution`` ``d`` (the fraction of velocity kept at a bounce). ``smoothing_length``
+    is the interaction radius ``h`` (m); ``gravity`` is ``g`` (m/s^2).
+
+    Particle arrays returned by :meth:`positions` and friends are always in the order the
+    particles were added (stable ids), whatever order the spatial hash keeps them in.
+    """
+
+    def __init__(
+        self,
+        *,
+        domain: Sequence[Sequence[float]],
+        smoothing_length: float,
+        groups: Sequence[LiquidGroup],
+        gravity: Sequence[float] = (0.0, -9.81),
+        wall_restitution: float = 0.75,
+    ):
+        (x0, y0), (x1, y1) = domain
+        self.lower = np.array([x0, y0], dtype=np.float64)
+        self.upper = np.array([x1, y1], dtype=np.float64)
+        if not (np.all(np.isfinite(self.lower)) and np.all(np.isfinite(self.upper))):
+            raise ValueError("domain corners must be finite")
+        if not np.all(self.upper > self.lower):
+            raise ValueError(f"domain upper corner {tuple(self.upper)} must exceed lower corner")
+        h = float(smoothing_length)
+        if not (math.isfinite(h) and h > 0):
+            raise ValueError(f"smoothing_length must be > 0, got {smoothing_length!r}")
+        self.smoothing_length = h
+        self.gravity = np.array([float(g) for g in gravity], dtype=np.float64)
+        if self.gravity.shape != (DIM,) or not np.all(np.isfinite(self.gravity)):
+            raise ValueError(f"gravity must be {DIM} finite numbers, got {gravity!r}")
+        d = float(wall_restitution)
+        if not 0.0 <= d <= 1.0:
+            raise ValueError(f"wall_restitution must lie in [0, 1], got {wall_restitution!r}")
+        self.wall_restitution = d
+        self.groups = list(groups)
+        if not self.groups:
+            raise ValueError("a ParticleSystem needs at least one LiquidGroup")
+        names = [g.name for g in self.groups]
+        if len(set(names)) != len(names):
+            raise ValueError(f"LiquidGroup names must be unique, got {names}")
+        self._runtime = runtime.current()
+        self._pending_x: list[np.ndarray] = []
+        self._pending_v: list[np.ndarray] = []
+        self._pending_g: list[np.ndarray] = []
+        self._masses = np.array([np.nan if g.particle_mass is None else g.particle_mass
+                                 for g in self.groups])
+        self._n = 0
+        self._state: ParticleState | None = None
+        self._model: Model | None = None
+        self._hash: SpatialHash | None = None
+        self._hash_current = False
+
+    # -- building ---------------------------------------------------------------------------
+
+    def group_index(self, group: LiquidGroup | str | int) -> int:
+        """Index of ``group`` given as the object, its name or its index."""
+        if isinstance(group, LiquidGroup):
+            for k, g in enumerate(self.groups):
+                if g is group or g == group:
+                    return k
+            raise ValueError(f"group {group.name!r} is not part of this system")
+        if isinstance(group, str):
+            for k, g in enumerate(self.groups):
+                if g.name == group:
+                    return k
+            raise ValueError(f"no group named {group!r}; groups are {[g.name for g in self.groups]}")
+        k = int(group)
+        if not 0 <= k < len(self.groups):
+            raise ValueError(f"group index {k} out of range 0..{len(self.groups) - 1}")
+        return k
+
+    def add_particles(
+        self,
+        group: LiquidGroup | str | int,
+        positions: np.ndarray,
+        velocities: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Add particles of ``group`` at ``positions`` (M, 2) with ``velocities`` (M, 2) or rest.
+
+        Returns their stable ids (M,). Positions must lie inside the domain.
+        """
+        g = self.group_index(group)
+        x = np.asarray(positions, dtype=np.float64).reshape(-1, DIM)
+        v = np.zeros_like(x) if velocities is None else np.asarray(velocities, dtype=np.float64)
+        if v.shape != x.shape:
+            raise ValueError(f"velocities shape {v.shape} does not match positions {x.shape}")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
+            raise ValueError("positions and velocities must be finite")
+        outside = np.any((x < self.lower) | (x > self.upper), axis=1)
+        if np.any(outside):
+            raise ValueError(
+                f"{int(outside.sum())} particle(s) lie outside the domain "
+                f"{tuple(self.lower)}-{tuple(self.upper)}, e.g. {tuple(x[outside][0])}"
+            )
+        if self._state is not None:
+            self._pull_back()
+        first = self._n + sum(len(p) for p in self._pending_x)
+        self._pending_x.append(x)
+        self._pending_v.append(v)
+        self._pending_g.append(np.full(len(x), g, dtype=np.int32))
+        return np.arange(first, first + len(x))
+
+    def _pull_back(self) -> None:
+        """Move live particles back to host arrays and free the fields (to grow them)."""
+        x, v, g = self.positions(), self.velocities(), self.group_ids()
+        self._free()
+        self._pending_x.insert(0, x)
+        self._pending_v.insert(0, v)
+        self._pending_g.insert(0, g)
+        self._n = 0
+
+    def _free(self) -> None:
+        for part in (self._state, self._hash, self._model):
+            if part is not None:
+                part.destroy()
+        self._state = self._hash = self._model = None
+        self._hash_current = False
+
+    def _ensure_ready(self) -> None:
+        if self._state is not None and not self._pending_x:
+            return
+        if self._state is not None:
+            self._pull_back()
+        x = np.concatenate(self._pending_x) if self._pending_x else np.zeros((0, DIM))
+        v = np.concatenate(self._pending_v) if self._pending_v else np.zeros((0, DIM))
+        g = np.concatenate(self._pending_g) if self._pending_g else np.zeros(0, np.int32)
+        self._pending_x, self._pending_v, self._pending_g = [], [], []
+        n = len(x)
+        real = np.float64 if self._runtime.precision == "f64" else np.float32
+        cap = max(n, 1)
+        self._state = ParticleState(cap)
+        self._model = Model(len(self.groups))
+        self._hash = SpatialHash(cap, self.lower, self.upper, self.smoothing_length)
+        pad = cap - n
+        self._state.x.from_numpy(np.pad(x, ((0, pad), (0, 0))).astype(real))
+        self._state.v.from_numpy(np.pad(v, ((0, pad), (0, 0))).astype(real))
+        self._state.group.from_numpy(np.pad(g, (0, pad)).astype(np.int32))
+        self._state.pid.from_numpy(np.arange(cap, dtype=np.int32))
+        self._n = n
+        self._hash_current = False
+        self._load_model(np.nan_to_num(self._masses, nan=0.0))
+        self._resolve_masses(g)
+
+    def _load_model(self, masses: np.ndarray) -> None:
+        self._model.load(
+            mass=masses,
+            rho0=[gr.reference_density for gr in self.groups],
+            k=[gr.bulk_modulus for gr in self.groups],
+            mu=[gr.viscosity for gr in self.groups],
+            h=self.smoothing_length,
+            gravity=self.gravity,
+        )
+
+    def _resolve_masses(self, group_of: np.ndarray) -> None:
+        """Least-squares masses for groups without one: ``min sum_i (rho_i - rho0_i)^2``.
+
+        ``rho_i = sum_g m_g S_ig`` with ``S_ig`` the unit-mass density that group ``g`` gives
+        particle ``i``; groups with a given mass enter as known terms.
+        """
+        unknown = [k for k in range(len(self.groups))
+                   if np.isnan(self._masses[k]) and np.any(group_of == k)]
+        if not unknown:
+            return
+        columns = []
+        for k in range(len(self.groups)):
+            unit = np.zeros(len(self.groups))
+            unit[k] = 1.0
+            self._load_model(unit)
+            columns.append(self._density_by_id())
+        s = np.stack(columns, axis=1)
+        rho0 = np.array([self.groups[k].reference_density for k in group_of])
+        known = [k for k in range(len(self.groups)) if k not in unknown]
+        rhs = rho0 - s[:, known] @ np.nan_to_num(self._masses[known], nan=0.0)
+        solution, *_ = np.linalg.lstsq(s[:, unknown], rhs, rcond=None)
+        for k, m in zip(unknown, solution, strict=True):
+            if not m > 0:
+                raise ValueError(f"could not derive a positive mass for group {self.groups[k].name!r}")
+            self._masses[k] = m
+        self._load_model(np.nan_to_num(self._masses, nan=0.0))
+
+    def _density_by_id(self) -> np.ndarray:
+        self.compute_density()
+        return self.densities().astype(np.float64)
+
+    # -- the method's four phases -----------------------------------------------------------
+
+    def _rebuild_hash(self) -> None:
+        self._ensure_ready()
+        if not self._hash_current:
+            self._hash.rebuild(self._state, self._n)
+            self._hash_current = True
+
+    def compute_density(self) -> None:
+        """Phase 1: rebuild the spatial hash if particles moved, then every ``rho_i``."""
+        self._rebuild_hash()
+        if self._n:
+            compute_density(self._state, self._model, self._hash, self._n)
+
+    def compute_acceleration(self) -> None:
+        """Phase 2: every ``a_i`` from the current densities."""
+        self._rebuild_hash()
+        if self._n:
+            compute_acceleration(self._state, self._model, self._hash, self._n)
+
+    def symplectic_euler(self, dt: float) -> None:
+        """Phase 3: ``v += a dt``, then ``x += v dt`` with the new velocity."""
+        self._ensure_ready()
+        if self._n:
+            kick(self._state, self._n, float(dt))
+            drift(self._state, self._n, float(dt))
+        self._hash_current = False
+
+    def wall_collision(self, dt: float) -> None:
+        """Phase 4: damped reflection at the box walls (see :mod:`taichi_sph.boundaries`)."""
+        self._ensure_ready()
+        if self._n:
+            collide_walls(
+                self._state, self._n, self.lower.tolist(), self.upper.tolist(),
+                self.wall_restitution, float(dt),
+            )
+        self._hash_current = False
+
+    def step(self, dt: float) -> None:
+        """One time step of ``dt`` seconds: the four phases in the method's order."""
+        self.compute_density()
+        self.compute_acceleration()
+        self.symplectic_euler(dt)
+        self.wall_collision(dt)
+
+    # -- reading the state ------------------------------------------------------------------
+
+    @property
+    def n_particles(self) -> int:
+        """Number of particles, including those added since the last step."""
+        return self._n + sum(len(p) for p in self._pending_x)
+
+    def stable_step(self) -> StepLimit:
+        """The stable time step for this system's groups, ``h`` and gravity."""
+        return stable_step(self.smoothing_length, self.groups, self.gravity)
+
+    @property
+    def particle_masses(self) -> np.ndarray:
+        """Mass of one particle of each group (kg), shape (n_groups,), resolved at first use."""
+        self._ensure_ready()
+        return self._masses.copy()
+
+    def _by_id(self, values: np.ndarray) -> np.ndarray:
+        out = np.empty_like(values)
+        out[self._state.pid.to_numpy()[: self._n]] = values
+        return out
+
+    def _read(self, fld) -> np.ndarray:
+        self._ensure_ready()
+        return self._by_id(fld.to_numpy()[: self._n])
+
+    def positions(self) -> np.ndarray:
+        """Positions (N, 2) in m, by stable id."""
+        return self._read(self._state.x)
+
+    def velocities(self) -> np.ndarray:
+        """Velocities (N, 2) in m/s, by stable id."""
+        return self._read(self._state.v)
+
+    def accelerations(self) -> np.ndarray:
+        """Accelerations (N, 2) in m/s^2 from the last :meth:`compute_acceleration`, by id."""
+        return self._read(self._state.a)
+
+    def densities(self) -> np.ndarray:
+        """Densities (N,) in kg/m^2 from the last :meth:`compute_density`, by stable id."""
+        return self._read(self._state.rho)
+
+    def group_ids(self) -> np.ndarray:
+        """Group index of every particle (N,), by stable id."""
+        return self._read(self._state.group)
+
+    def liquid(self, pid: int) -> Liquid:
+        """Particle ``pid`` as the method's :class:`~taichi_sph.Liquid` record."""
+        return Liquid(
+            position=self.positions()[pid],
+            velocity=self.velocities()[pid],
+            acceleration=self.accelerations()[pid],
+            group=self.groups[int(self.group_ids()[pid])].name,
+        )
+
+    # -- diagnostics ------------------------------------------------------------------------
+
+    def non_finite_count(self) -> int:
+        """Particles whose position or velocity is NaN or infinite."""
+        self._ensure_ready()
+        return int(diagnostics.count_non_finite(self._state, self._n)) if self._n else 0
+
+    def max_speed(self) -> float:
+        """Largest particle speed (m/s)."""
+        self._ensure_ready()
+        return math.sqrt(diagnostics.max_speed_squared(self._state, self._n)) if self._n else 0.0
+
+    def total_momentum(self) -> np.ndarray:
+        """``sum_i m_i v_i`` (2,) in kg m/s."""
+        self._ensure_ready()
+        return np.asarray(diagnostics.momentum(self._state, self._model, self._n), np.float64)
+
+    def kinetic_energy(self) -> float:
+        """Kinetic energy (J per unit depth)."""
+        self._ensure_ready()
+        return float(diagnostics.kinetic_energy(self._state, self._model, self._n))
+
+    def potential_energy(self) -> float:
+        """Gravitational potential energy ``-sum m g.x`` (J per unit depth)."""
+        self._ensure_ready()
+        return float(diagnostics.potential_energy(self._state, self._model, self._n))
+
+    def total_mass(self) -> float:
+        """Sum of particle masses (kg per unit depth)."""
+        self._ensure_ready()
+        counts = np.bincount(self.group_ids(), minlength=len(self.groups))
+        return float(np.dot(counts, np.nan_to_num(self._masses)))
+
+    @property
+    def state(self) -> ParticleState:
+        """The Taichi fields (sorted by cell; ``state.pid`` maps slots to stable ids)."""
+        self._ensure_ready()
+        return self._state
+
+    @property
+    def model(self) -> Model:
+        """The static parameter fields."""
+        self._ensure_ready()
+        return self._model
+
+    @property
+    def spatial_hash(self) -> SpatialHash:
+        """The spatial hash."""
+        self._ensure_ready()
+        return self._hash
+
+    def bytes_per_particle(self) -> float:
+        """Simulation memory (state plus hash) in bytes per particle."""
+        return self.state.bytes_per_particle() + self.spatial_hash.bytes_per_particle()

@@ -1,0 +1,65 @@
+"""The stable time step of the explicit scheme, from sound speed, viscosity and gravity.
+
+``dt <= min(C_CFL h / c, C_VISC h^2 / nu, C_FORCE sqrt(h / |g|))`` with ``c = sqrt(k)``
+the largest sound speed and ``nu = mu / rho_0`` the largest kinematic viscosity among the
+groups (Monaghan 1992; Morris, Fox & Zhu 1997, the usual weakly compressible SPH limits).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .liquid import LiquidGroup
+
+CFL_NUMBER = 0.25
+"""Courant number on the sound speed: ``dt <= C_CFL h / c``."""
+VISCOUS_NUMBER = 0.125
+"""Viscous diffusion number: ``dt <= C_VISC h^2 / nu`` (Morris et al. 1997)."""
+FORCE_NUMBER = 0.25
+"""Body-force number: ``dt <= C_FORCE sqrt(h / |g|)`` (Monaghan 1992)."""
+MAX_MACH = 1.0
+"""A particle faster than ``MAX_MACH`` times the largest sound speed means the run blew up."""
+
+
+@dataclass(frozen=True)
+class StepLimit:
+    """The stable step (s), each of the three limits (s), and which one binds."""
+
+    dt: float
+    acoustic: float
+    viscous: float
+    force: float
+
+    @property
+    def binding(self) -> str:
+        """Name of the smallest limit."""
+        limits = {"acoustic": self.acoustic, "viscous": self.viscous, "force": self.force}
+        return min(limits, key=limits.get)
+
+    def describe(self) -> str:
+        """One line with the limit and its parts."""
+        return (
+            f"stable limit {self.dt:.4g} s ({self.binding}; acoustic {self.acoustic:.4g} s, "
+            f"viscous {self.viscous:.4g} s, force {self.force:.4g} s)"
+        )
+
+
+def stable_step(
+    smoothing_length: float, groups: Sequence[LiquidGroup], gravity: Sequence[float]
+) -> StepLimit:
+    """The :class:`StepLimit` for smoothing length ``h`` (m), the groups and gravity (m/s^2)."""
+    h = float(smoothing_length)
+    c = max(g.sound_speed for g in groups)
+    nu = max(g.viscosity / g.reference_density for g in groups)
+    g_abs = math.hypot(*gravity)
+    acoustic = CFL_NUMBER * h / c
+    viscous = VISCOUS_NUMBER * h * h / nu if nu > 0 else math.inf
+    force = FORCE_NUMBER * math.sqrt(h / g_abs) if g_abs > 0 else math.inf
+    return StepLimit(min(acoustic, viscous, force), acoustic, viscous, force)
+
+
+def max_speed(groups: Sequence[LiquidGroup]) -> float:
+    """Speed (m/s) above which a particle means the run has gone unstable."""
+    return MAX_MACH * max(g.sound_speed for g in groups)
