@@ -1,0 +1,130 @@
+"""Scene configuration: frozen dataclasses with every default, its unit and its rule.
+
+A scene file (TOML) holds only what differs from these defaults. Unknown keys, wrong types and
+broken rules raise :class:`~taichi_sph.errors.ConfigError`; :mod:`taichi_sph.config_io` reads
+files, applies ``--set`` overrides and checks the rules that span several keys.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+Vec2 = tuple[float, float]
+
+
+def _rule(check, rule: str, doc: str = ""):
+    """Metadata for a field: ``check(value) -> bool`` must hold, else ``rule`` is reported."""
+    return {"check": check, "rule": rule, "doc": doc}
+
+
+def _positive(doc: str):
+    return _rule(lambda v: v > 0, "must be > 0", doc)
+
+
+def _non_negative(doc: str):
+    return _rule(lambda v: v >= 0, "must be >= 0", doc)
+
+
+@dataclass(frozen=True)
+class DomainConfig:
+    """The tank: an axis-aligned box whose four walls reflect particles."""
+
+    lower: Vec2 = (0.0, 0.0)  # m, lower-left corner
+    upper: Vec2 = (1.0, 1.0)  # m, upper-right corner
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """Resolution, time stepping and the forces shared by every group."""
+
+    smoothing_length: float = field(metadata=_positive("interaction radius h (m)"))
+    particle_spacing: float = field(metadata=_positive("initial lattice spacing (m)"))
+    dt: float | str = field(
+        default="auto",
+        metadata=_rule(
+            lambda v: v == "auto" or (isinstance(v, float) and v > 0),
+            "must be a positive number of seconds or \"auto\"",
+            "time step (s); \"auto\" takes the stable limit, rounded to fit the frame interval",
+        ),
+    )
+    duration: float = field(default=2.5, metadata=_positive("simulated time (s)"))
+    gravity: Vec2 = (0.0, -9.81)  # m/s^2
+    wall_restitution: float = field(
+        default=0.75,
+        metadata=_rule(lambda v: 0 <= v <= 1, "must lie in [0, 1]", "velocity kept at a bounce"),
+    )
+    precision: Literal["f32", "f64"] = "f32"  # float width of the Taichi fields
+    jitter: float = field(
+        default=0.0,
+        metadata=_rule(lambda v: 0 <= v < 0.5, "must lie in [0, 0.5)",
+                       "random displacement of the initial lattice, in particle spacings"),
+    )
+    seed: int = 0  # seed of the random jitter
+
+
+@dataclass(frozen=True)
+class ShapeConfig:
+    """A region filled with a square lattice of particles: a box or a disc."""
+
+    kind: Literal["box", "disc"] = "box"
+    lower: Vec2 | None = None  # m, box lower-left corner
+    upper: Vec2 | None = None  # m, box upper-right corner
+    centre: Vec2 | None = None  # m, disc centre
+    radius: float | None = field(default=None, metadata=_positive("disc radius (m)"))
+    velocity: Vec2 = (0.0, 0.0)  # m/s, initial velocity of the shape's particles
+
+
+@dataclass(frozen=True)
+class LiquidConfig:
+    """One liquid group and the shapes its particles start in."""
+
+    name: str = "water"
+    reference_density: float = field(default=1000.0, metadata=_positive("rho_0 (kg/m^2)"))
+    bulk_modulus: float = field(default=2000.0, metadata=_positive("k (m^2/s^2), c = sqrt(k)"))
+    viscosity: float = field(default=20.0, metadata=_non_negative("mu (kg/s)"))
+    particle_mass: float | None = field(
+        default=None, metadata=_positive("kg; absent: least-squares fit to rho_0")
+    )
+    colour: str = "#2f7fd8"  # "#rrggbb"
+    shapes: tuple[ShapeConfig, ...] = ()
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """The off-screen renderer and the video writer."""
+
+    width: int = field(default=1280, metadata=_rule(lambda v: v >= 16 and v % 2 == 0,
+                                                    "must be even and >= 16", "pixels"))
+    height: int = field(default=720, metadata=_rule(lambda v: v >= 16 and v % 2 == 0,
+                                                    "must be even and >= 16", "pixels"))
+    fps: int = field(default=30, metadata=_positive("frames per second of simulated time"))
+    speed_scale: float = field(default=5.0, metadata=_positive("m/s shaded fully light"))
+    particle_scale: float = field(default=1.3, metadata=_positive("disc diameter / spacing"))
+    background: str = "#0b1320"  # "#rrggbb"
+    wall_colour: str = "#c9d1d9"  # "#rrggbb"
+    quality: int = field(default=23, metadata=_rule(lambda v: 0 <= v <= 51, "must lie in 0..51",
+                                                    "H.264 constant rate factor (lower: better)"))
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """A whole scene: the tank, the numerics, the liquids and how to draw them."""
+
+    description: str = ""
+    domain: DomainConfig = DomainConfig()
+    simulation: SimulationConfig = field(default=None)  # required table
+    liquids: tuple[LiquidConfig, ...] = ()
+    render: RenderConfig = RenderConfig()
+    name: str = ""  # set from the file name
+
+
+SMOOTHING_RATIO_RANGE = (1.0, 4.0)
+"""Allowed ``h / particle_spacing``: below 1 a particle has no neighbours, above 4 the cost
+explodes without improving the method's low-order smoothing functions."""
+
+
+def is_finite_number(value: object) -> bool:
+    """True for an int or float (not bool) that is finite."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)

@@ -1,0 +1,306 @@
+"""Reading scene files: TOML into :mod:`taichi_sph.config` dataclasses, with precise errors.
+
+Built-in scenes live in the project's ``configs/`` folder (installed as ``taichi_sph/configs``).
+``--set section.key=value`` overrides edit the raw TOML table before validation; list entries
+are addressed by index or by name (``liquids.water.viscosity=5``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import sys
+import types
+import typing
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin
+
+from .config import SMOOTHING_RATIO_RANGE, SceneConfig, is_finite_number
+from .errors import ConfigError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def scenes_dir() -> Path:
+    """Folder of the built-in scene files."""
+    here = Path(__file__).resolve().parent
+    installed = here / "configs"
+    return installed if installed.is_dir() else here.parent / "configs"
+
+
+def builtin_scenes() -> dict[str, Path]:
+    """Built-in scene names and their files."""
+    return {p.stem: p for p in sorted(scenes_dir().glob("*.toml"))}
+
+
+def scene_descriptions() -> list[tuple[str, str]]:
+    """``(name, one-line description)`` of every built-in scene."""
+    out = []
+    for name, path in builtin_scenes().items():
+        try:
+            description = tomllib.loads(path.read_text()).get("description", "")
+        except (OSError, tomllib.TOMLDecodeError):
+            description = "(unreadable)"
+        out.append((name, str(description).strip().splitlines()[0] if description else ""))
+    return out
+
+
+def resolve_scene(source: str | Path) -> Path:
+    """The file of ``source``: a path to a TOML file or the name of a built-in scene."""
+    path = Path(source)
+    if path.suffix == ".toml" or path.exists() or "/" in str(source):
+        if not path.is_file():
+            raise ConfigError(str(source), "", "scene file not found")
+        return path
+    scenes = builtin_scenes()
+    if str(source) in scenes:
+        return scenes[str(source)]
+    close = difflib.get_close_matches(str(source), list(scenes), n=1)
+    raise ConfigError(
+        str(source), "", f"no such scene file or built-in scene (built-in: {', '.join(scenes)})",
+        suggestion=close[0] if close else None,
+    )
+
+
+def load_scene(source: str | Path, overrides: typing.Sequence[str] = ()) -> SceneConfig:
+    """Read, override and validate a scene; raises :class:`ConfigError` on any problem."""
+    path = resolve_scene(source)
+    label = str(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(label, "", f"cannot read the file: {exc.__class__.__name__}") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(label, "", f"TOML syntax error: {exc}") from None
+    for item in overrides:
+        apply_override(raw, item, label)
+    raw.setdefault("name", path.stem)
+    return parse_scene(raw, label)
+
+
+def parse_scene(raw: dict, label: str) -> SceneConfig:
+    """Build and check a :class:`SceneConfig` from a raw TOML table."""
+    scene = build(SceneConfig, raw, label, "")
+    check_scene(scene, label)
+    return scene
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: any TOML value (``1e-4``, ``"auto"``, ``[0, -9.81]``), else a string."""
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_override(raw: dict, item: str, label: str) -> None:
+    """Apply one ``section.key=value`` override to ``raw`` in place."""
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError("--set", item, "must look like section.key=value")
+    parts = key.split(".")
+    node: Any = raw
+    for depth, part in enumerate(parts[:-1]):
+        here = ".".join(parts[: depth + 1])
+        if isinstance(node, list):
+            node = _list_entry(node, part, here)
+        else:
+            node = node.setdefault(part, {})
+        if not isinstance(node, dict | list):
+            raise ConfigError("--set", here, "is not a table")
+    if isinstance(node, list):
+        raise ConfigError("--set", key, "names a list entry, not a key")
+    node[parts[-1]] = parse_value(text.strip())
+
+
+def _list_entry(entries: list, part: str, key: str) -> Any:
+    if part.isdigit() and int(part) < len(entries):
+        return entries[int(part)]
+    for entry in entries:
+        if isinstance(entry, dict) and entry.get("name") == part:
+            return entry
+    names = [str(e.get("name")) for e in entries if isinstance(e, dict)]
+    raise ConfigError("--set", key, f"no entry {part!r} (indices 0..{len(entries) - 1}, names {names})")
+
+
+# -- generic conversion of TOML values into the dataclasses ------------------------------------
+
+def build(cls: type, table: Any, label: str, prefix: str) -> Any:
+    """Instance of dataclass ``cls`` from TOML ``table``, checking keys, types and rules."""
+    where = prefix.rstrip(".") or "(top level)"
+    if not isinstance(table, dict):
+        raise ConfigError(label, where, "must be a table", table)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    for key in table:
+        if key not in fields:
+            close = difflib.get_close_matches(key, list(fields), n=1)
+            raise ConfigError(
+                label, prefix + key, f"unknown key (valid: {', '.join(fields)})",
+                suggestion=prefix + close[0] if close else None,
+            )
+    values = {}
+    for name, fld in fields.items():
+        key = prefix + name
+        if name in table:
+            value = _convert(hints[name], table[name], label, key, fld.metadata)
+        elif dataclasses.is_dataclass(hints[name]):
+            value = build(hints[name], {}, label, key + ".")
+        elif fld.default is dataclasses.MISSING:
+            raise ConfigError(label, key, "is required")
+        else:
+            continue
+        check = fld.metadata.get("check")
+        if check is not None and value is not None and not check(value):
+            raise ConfigError(label, key, fld.metadata["rule"], table.get(name))
+        values[name] = value
+    return cls(**values)
+
+
+def _describe(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_describe(a) for a in get_args(tp) if a is not type(None))
+    if origin is tuple:
+        args = get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_describe(args[0])}"
+        return f"a list of {len(args)} numbers"
+    if dataclasses.is_dataclass(tp):
+        return "a table"
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}.get(
+        tp, str(tp)
+    )
+
+
+def _convert(tp: Any, value: Any, label: str, key: str, meta: typing.Mapping) -> Any:
+    origin = get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        return build(tp, value, label, key + ".")
+    if origin in (typing.Union, types.UnionType):
+        for option in get_args(tp):
+            if option is type(None):
+                continue
+            try:
+                return _convert(option, value, label, key, meta)
+            except ConfigError:
+                pass
+        raise ConfigError(label, key, meta.get("rule") or f"must be {_describe(tp)}", value)
+    if origin is tuple:
+        args = get_args(tp)
+        if not isinstance(value, list):
+            raise ConfigError(label, key, f"must be {_describe(tp)}", value)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(
+                _convert(args[0], item, label, f"{key}.{k}", {}) for k, item in enumerate(value)
+            )
+        if len(value) != len(args):
+            raise ConfigError(label, key, f"must be {_describe(tp)}", value)
+        return tuple(_convert(a, item, label, key, {}) for a, item in zip(args, value, strict=True))
+    if origin is Literal:
+        if value not in get_args(tp):
+            close = difflib.get_close_matches(str(value), [str(a) for a in get_args(tp)], n=1)
+            raise ConfigError(label, key, f"must be {_describe(tp)}", value,
+                              suggestion=close[0] if close else None)
+        return value
+    if tp is float:
+        if not is_finite_number(value):
+            raise ConfigError(label, key, "must be a finite number", value)
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(label, key, "must be an integer", value)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(label, key, "must be a string", value)
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(label, key, "must be true or false", value)
+        return value
+    raise TypeError(f"unsupported config type {tp!r} at {key}")  # a bug in the schema
+
+
+# -- rules that span several keys ---------------------------------------------------------------
+
+def check_scene(scene: SceneConfig, label: str) -> None:
+    """Cross-key rules: ranges, shapes inside the tank, unique names, a stable ``dt``."""
+    from .liquid import LiquidGroup, parse_colour
+    from .timestep import stable_step
+
+    lo, hi = scene.domain.lower, scene.domain.upper
+    if not (hi[0] > lo[0] and hi[1] > lo[1]):
+        raise ConfigError(label, "domain.upper", "must exceed domain.lower on both axes", list(hi))
+    sim = scene.simulation
+    ratio = sim.smoothing_length / sim.particle_spacing
+    low, high = SMOOTHING_RATIO_RANGE
+    if not low <= ratio <= high:
+        raise ConfigError(
+            label, "simulation.smoothing_length",
+            f"must be {low:g} to {high:g} particle spacings (h / spacing = {ratio:.3g})",
+            sim.smoothing_length,
+        )
+    if not scene.liquids:
+        raise ConfigError(label, "liquids", "at least one [[liquids]] entry is required")
+    names = [liq.name for liq in scene.liquids]
+    for k, liquid in enumerate(scene.liquids):
+        prefix = f"liquids.{k}"
+        if names.count(liquid.name) > 1:
+            raise ConfigError(label, f"{prefix}.name", "must be unique", liquid.name)
+        try:
+            parse_colour(liquid.colour)
+        except ValueError:
+            raise ConfigError(label, f"{prefix}.colour", "must be '#rrggbb'", liquid.colour) from None
+        if not liquid.shapes:
+            raise ConfigError(label, f"{prefix}.shapes", "at least one shape is required")
+        for s, shape in enumerate(liquid.shapes):
+            _check_shape(shape, lo, hi, label, f"{prefix}.shapes.{s}")
+    for key in ("background", "wall_colour"):
+        try:
+            parse_colour(getattr(scene.render, key))
+        except ValueError:
+            raise ConfigError(label, f"render.{key}", "must be '#rrggbb'",
+                              getattr(scene.render, key)) from None
+    groups = [LiquidGroup(name=liq.name, reference_density=liq.reference_density,
+                          bulk_modulus=liq.bulk_modulus, viscosity=liq.viscosity)
+              for liq in scene.liquids]
+    limit = stable_step(sim.smoothing_length, groups, sim.gravity)
+    if sim.dt != "auto" and sim.dt > limit.dt:
+        raise ConfigError(label, "simulation.dt", f"exceeds the {limit.describe()}", sim.dt)
+    frame = 1.0 / scene.render.fps
+    if sim.dt != "auto" and sim.dt > frame:
+        raise ConfigError(label, "simulation.dt", f"exceeds the frame interval {frame:.4g} s",
+                          sim.dt)
+
+
+def _check_shape(shape, lo, hi, label: str, key: str) -> None:
+    if shape.kind == "box":
+        for name in ("lower", "upper"):
+            if getattr(shape, name) is None:
+                raise ConfigError(label, f"{key}.{name}", "is required for a box")
+        (a, b), (c, d) = shape.lower, shape.upper
+        if not (c > a and d > b):
+            raise ConfigError(label, f"{key}.upper", "must exceed lower on both axes", [c, d])
+        corners = ((a, b), (c, d))
+    else:
+        if shape.centre is None or shape.radius is None:
+            raise ConfigError(label, f"{key}.{'centre' if shape.centre is None else 'radius'}",
+                              "is required for a disc")
+        (cx, cy), r = shape.centre, shape.radius
+        corners = ((cx - r, cy - r), (cx + r, cy + r))
+    for x, y in corners:
+        if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
+            raise ConfigError(label, key, f"fluid outside the domain {list(lo)}-{list(hi)}",
+                              [x, y])
+    if not all(math.isfinite(v) for v in shape.velocity):
+        raise ConfigError(label, f"{key}.velocity", "must be finite", list(shape.velocity))

@@ -1,0 +1,123 @@
+"""Off-screen renderer: anti-aliased particle discs and the tank walls into an RGB field.
+
+No window and no graphics API: Taichi kernels splat every particle as a disc whose coverage
+falls linearly over one pixel at its rim, accumulate coverage-weighted colour per pixel, and
+compose the result over the background. A particle's colour is its liquid's colour lightened
+with speed: ``c = base + (1 - base) SPEED_LIGHTENING min(|v| / speed_scale, 1)``.
+"""
+
+import numpy as np
+import taichi as ti
+
+from .liquid import parse_colour
+from .state import DIM
+
+SPEED_LIGHTENING = 0.7
+"""Fraction of the way to white that a particle at ``speed_scale`` or faster is drawn."""
+MARGIN_FRACTION = 0.04
+"""Margin round the tank, as a fraction of the frame height."""
+WALL_THICKNESS_PX = 3
+"""Width of the drawn tank walls in pixels."""
+OUTSIDE_DIMMING = 0.6
+"""Brightness of the frame outside the tank relative to the background inside."""
+
+
+@ti.data_oriented
+class Renderer:
+    """Draws particles of a domain ``lower``-``upper`` (m) into a ``width`` x ``height`` frame.
+
+    ``palette`` is (n_groups, 3) RGB in [0, 1]; ``disc_diameter`` is in m. :meth:`render`
+    returns an array (height, width, 3) of uint8, row 0 at the top.
+    """
+
+    def __init__(self, *, width, height, lower, upper, palette, disc_diameter, speed_scale,
+                 background, wall_colour):
+        self.width, self.height = int(width), int(height)
+        lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+        margin = MARGIN_FRACTION * self.height + WALL_THICKNESS_PX
+        extent = hi - lo
+        self.scale = float(min((self.width - 2 * margin) / extent[0],
+                               (self.height - 2 * margin) / extent[1]))
+        drawn = extent * self.scale
+        self.origin = ((self.width - drawn[0]) / 2, (self.height - drawn[1]) / 2)
+        self.tank = (self.origin[0], self.origin[1], self.origin[0] + drawn[0],
+                     self.origin[1] + drawn[1])
+        self.lower = (float(lo[0]), float(lo[1]))
+        self.radius_px = max(0.5, 0.5 * disc_diameter * self.scale)
+        self.speed_scale = float(speed_scale)
+        self.background = parse_colour(background)
+        self.wall_colour = parse_colour(wall_colour)
+        pal = np.asarray(palette, dtype=np.float32).reshape(-1, 3)
+        self.palette = ti.Vector.field(3, ti.f32, shape=len(pal))
+        self.palette.from_numpy(pal)
+        self.colour_sum = ti.Vector.field(3, ti.f32, shape=(self.width, self.height))
+        self.weight = ti.field(ti.f32, shape=(self.width, self.height))
+        self.image = ti.Vector.field(3, ti.u8, shape=(self.height, self.width))
+
+    def pixel_of(self, position) -> tuple[float, float]:
+        """Continuous pixel coordinates (column, row from the top) of a position (m)."""
+        px = self.origin[0] + (position[0] - self.lower[0]) * self.scale
+        py = self.origin[1] + (position[1] - self.lower[1]) * self.scale
+        return px, self.height - py
+
+    def render(self, state, n: int) -> np.ndarray:
+        """The frame of the ``n`` live particles of ``state``: (height, width, 3) uint8."""
+        _clear(self)
+        if n:
+            _splat(self, state, n)
+        _compose(self)
+        return self.image.to_numpy()
+
+
+@ti.kernel
+def _clear(r: ti.template()):
+    for p in ti.grouped(r.weight):
+        r.weight[p] = 0.0
+        r.colour_sum[p] = ti.Vector([0.0, 0.0, 0.0])
+
+
+@ti.kernel
+def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
+    rad = ti.static(r.radius_px)
+    for i in range(n):
+        x = ti.cast(state.x[i], ti.f32)
+        centre = ti.Vector([r.origin[0], r.origin[1]]) + (x - ti.Vector(r.lower)) * r.scale
+        base = r.palette[state.group[i]]
+        speed = ti.cast(state.v[i].norm(), ti.f32)
+        light = SPEED_LIGHTENING * ti.min(speed / r.speed_scale, 1.0)
+        colour = base + (1.0 - base) * light
+        x0 = ti.max(0, ti.floor(centre[0] - rad - 1.0, ti.i32))
+        x1 = ti.min(r.width - 1, ti.ceil(centre[0] + rad + 1.0, ti.i32))
+        y0 = ti.max(0, ti.floor(centre[1] - rad - 1.0, ti.i32))
+        y1 = ti.min(r.height - 1, ti.ceil(centre[1] + rad + 1.0, ti.i32))
+        for px, py in ti.ndrange((x0, x1 + 1), (y0, y1 + 1)):
+            d = (ti.Vector([px + 0.5, py + 0.5]) - centre).norm()
+            cover = ti.math.clamp(rad + 0.5 - d, 0.0, 1.0)
+            if cover > 0:
+                ti.atomic_add(r.weight[px, py], cover)
+                ti.atomic_add(r.colour_sum[px, py], cover * colour)
+
+
+@ti.kernel
+def _compose(r: ti.template()):
+    bg = ti.Vector(r.background)
+    wall = ti.Vector(r.wall_colour)
+    t = ti.static(WALL_THICKNESS_PX)
+    for row, col in r.image:
+        py = r.height - 1 - row
+        w = r.weight[col, py]
+        inside = r.tank[0] <= col + 0.5 <= r.tank[2] and r.tank[1] <= py + 0.5 <= r.tank[3]
+        near = (r.tank[0] - t <= col + 0.5 <= r.tank[2] + t
+                and r.tank[1] - t <= py + 0.5 <= r.tank[3] + t)
+        out = bg * OUTSIDE_DIMMING
+        if inside:
+            out = bg
+        elif near:
+            out = wall
+        if w > 0:
+            alpha = ti.min(w, 1.0)
+            out = out * (1.0 - alpha) + r.colour_sum[col, py] / w * alpha
+        r.image[row, col] = ti.cast(ti.math.clamp(out * 255.0 + 0.5, 0.0, 255.0), ti.u8)
+
+
+__all__ = ["DIM", "Renderer"]

@@ -1,0 +1,214 @@
+"""One run of a scene: step, render, encode, watch for blow-ups, and record what happened.
+
+Beside the video ``<scene>.mp4`` the run writes ``config.json`` (the resolved scene) before the
+first step and ``manifest.json`` (versions, arch, counts, timings, why it stopped) at the end,
+whatever ends it: completion, an unstable state, Ctrl-C or SIGTERM.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import math
+import platform
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import imageio
+import numpy as np
+import taichi as ti
+
+from . import __version__, runtime
+from .config import SceneConfig
+from .progress import Progress
+from .render import Renderer
+from .scenes import Stepping, build_system, choose_stepping
+from .system import ParticleSystem
+from .timestep import max_speed
+from .video import VideoWriter
+
+COMPLETED, UNSTABLE, INTERRUPTED = "completed", "unstable", "interrupted"
+
+
+@dataclass
+class RunReport:
+    """What a run did; ``status`` is completed, unstable or interrupted."""
+
+    status: str = COMPLETED
+    reason: str = "reached the requested number of frames"
+    frames: int = 0
+    steps: int = 0
+    simulated_time: float = 0.0
+    timings: dict = field(default_factory=lambda: {"setup": 0.0, "simulate": 0.0,
+                                                   "render": 0.0, "encode": 0.0})
+    video: Path | None = None
+    manifest: Path | None = None
+
+
+def health_problem(system: ParticleSystem, speed_limit: float, t: float) -> str | None:
+    """Why the state is unusable (non-finite values, supersonic particles), or None."""
+    bad = system.non_finite_count()
+    if bad:
+        return f"{bad} particle(s) have a NaN or infinite position or velocity at t = {t:.4g} s"
+    top = system.max_speed()
+    if top > speed_limit:
+        return (f"a particle reached {top:.3g} m/s, above the sound speed {speed_limit:.3g} m/s, "
+                f"at t = {t:.4g} s; lower simulation.dt or raise bulk_modulus or viscosity")
+    return None
+
+
+class _Terminated(Exception):
+    pass
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated
+
+
+def frame_count(scene: SceneConfig, frames: int | None) -> int:
+    """Frames in the video: ``frames`` if given, else one per ``1/fps`` up to the duration."""
+    if frames is not None:
+        return int(frames)
+    return int(round(scene.simulation.duration * scene.render.fps)) + 1
+
+
+def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
+    """The scene's renderer."""
+    r = scene.render
+    return Renderer(
+        width=r.width, height=r.height, lower=scene.domain.lower, upper=scene.domain.upper,
+        palette=[g.rgb for g in system.groups],
+        disc_diameter=r.particle_scale * scene.simulation.particle_spacing,
+        speed_scale=r.speed_scale, background=r.background, wall_colour=r.wall_colour,
+    )
+
+
+def run_scene(scene: SceneConfig, out_dir: Path, *, frames: int | None = None,
+              quiet: bool = False) -> RunReport:
+    """Run ``scene`` into ``out_dir`` and return the :class:`RunReport`."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    report = RunReport(video=out_dir / f"{scene.name}.mp4", manifest=out_dir / "manifest.json")
+    started = datetime.datetime.now(datetime.timezone.utc)
+    wall0 = time.perf_counter()
+    system = build_system(scene)
+    stepping = choose_stepping(scene, system)
+    n_frames = frame_count(scene, frames)
+    write_config(scene, system, stepping, out_dir / "config.json")
+    renderer = make_renderer(scene, system)
+    limit = max_speed(system.groups)
+    bar = Progress(n_frames, scene.name, enabled=not quiet)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    clock = time.perf_counter()
+    report.timings["setup"] = clock - wall0
+    try:
+        with VideoWriter(report.video, scene.render.fps, scene.render.quality) as video:
+            for k in range(n_frames):
+                if k > 0:
+                    for _ in range(stepping.steps_per_frame):
+                        system.step(stepping.dt)
+                    report.steps += stepping.steps_per_frame
+                    report.simulated_time = report.steps * stepping.dt
+                    problem = health_problem(system, limit, report.simulated_time)
+                    clock = _lap(report, "simulate", clock)
+                    if problem:
+                        report.status, report.reason = UNSTABLE, problem
+                        break
+                image = renderer.render(system.state, system.n_particles)
+                clock = _lap(report, "render", clock)
+                video.append(image)
+                report.frames += 1
+                clock = _lap(report, "encode", clock)
+                bar.update(k + 1, f"t={report.simulated_time:.2f}s")
+    except (KeyboardInterrupt, _Terminated) as exc:
+        report.status = INTERRUPTED
+        report.reason = "interrupted by Ctrl-C" if isinstance(exc, KeyboardInterrupt) else (
+            "terminated by SIGTERM")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        bar.finish()
+        wall = time.perf_counter() - wall0
+        write_manifest(report, scene, system, stepping, wall, started, report.manifest)
+    return report
+
+
+def _lap(report: RunReport, phase: str, since: float) -> float:
+    ti.sync()
+    now = time.perf_counter()
+    report.timings[phase] += now - since
+    return now
+
+
+def write_config(scene: SceneConfig, system: ParticleSystem, stepping: Stepping,
+                 path: Path) -> None:
+    """The resolved scene with the derived quantities (masses, step) as JSON."""
+    resolved = dataclasses.asdict(scene)
+    resolved["derived"] = {
+        "particles": system.n_particles,
+        "particle_masses": dict(zip([g.name for g in system.groups],
+                                    system.particle_masses.tolist(), strict=True)),
+        "dt": stepping.dt,
+        "steps_per_frame": stepping.steps_per_frame,
+        "stable_step": dataclasses.asdict(system.stable_step()),
+        "sound_speed": max(g.sound_speed for g in system.groups),
+    }
+    _write_json(path, resolved)
+
+
+def write_manifest(report: RunReport, scene: SceneConfig, system: ParticleSystem,
+                   stepping: Stepping, wall: float, started, path: Path) -> None:
+    """What ran, where, how fast, and why it stopped."""
+    rt = runtime.current()
+    n = system.n_particles
+    sim_time = report.timings["simulate"]
+    manifest = {
+        "scene": scene.name,
+        "status": report.status,
+        "reason": report.reason,
+        "video": report.video.name if report.video else None,
+        "frames": report.frames,
+        "fps": scene.render.fps,
+        "particles": n,
+        "steps": report.steps,
+        "dt": stepping.dt,
+        "simulated_time": report.simulated_time,
+        "wall_time": wall,
+        "timings": report.timings,
+        "particle_steps_per_second": n * report.steps / sim_time if sim_time > 0 else None,
+        "arch": rt.arch,
+        "requested_arch": rt.requested_arch,
+        "precision": rt.precision,
+        "seed": scene.simulation.seed,
+        "started": started.isoformat(timespec="seconds"),
+        "versions": {
+            "taichi_sph": __version__,
+            "taichi": ".".join(str(p) for p in ti.__version__),
+            "numpy": np.__version__,
+            "imageio": imageio.__version__,
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+        },
+    }
+    _write_json(path, manifest)
+
+
+def _plain(obj):
+    """JSON-ready copy: paths as text, tuples as lists, non-finite floats as null."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _write_json(path: Path, data: dict) -> None:
+    """Write ``data`` atomically (temporary file, then rename)."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(_plain(data), indent=2) + "\n")
+    tmp.replace(path)
