@@ -22,17 +22,17 @@ MAX_REFLECTION_PASSES = 2
 @ti.func
 def reflect(x, v, axis: ti.template(), b, d, dt):
     """Damped reflection of ``(x, v)`` about the wall ``x[axis] = b``; returns the new pair."""
-    xn = x
-    vn = v
-    if vn[axis] * (xn[axis] - b) > 0:  # moving outward: it crossed within this step
-        t_bounce = ti.min((xn[axis] - b) / vn[axis], dt)
-        xn -= vn * (1.0 - d) * t_bounce
-        xn[axis] = 2.0 * b - xn[axis]
-        vn[axis] = -vn[axis]
-        vn *= d
+    normal = ti.Vector.unit(DIM, axis, float)
+    x_new = x
+    v_new = v
+    if v[axis] * (x[axis] - b) > 0:  # moving outward: it crossed within this step
+        t_bounce = ti.min((x[axis] - b) / v[axis], dt)
+        back = x - v * (1.0 - d) * t_bounce
+        x_new = back + 2.0 * (b - back[axis]) * normal
+        v_new = (v - 2.0 * v[axis] * normal) * d
     else:
-        xn[axis] = 2.0 * b - xn[axis]
-    return xn, vn
+        x_new = x + 2.0 * (b - x[axis]) * normal
+    return x_new, v_new
 
 
 @ti.kernel

@@ -113,7 +113,7 @@ class ParticleSystem:
         if np.any(outside):
             raise ValueError(
                 f"{int(outside.sum())} particle(s) lie outside the domain "
-                f"{tuple(self.lower)}-{tuple(self.upper)}, e.g. {tuple(x[outside][0])}"
+                f"{self.lower.tolist()}-{self.upper.tolist()}, e.g. {x[outside][0].tolist()}"
             )
         if self._state is not None:
             self._pull_back()

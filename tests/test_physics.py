@@ -1,0 +1,124 @@
+"""Density and acceleration kernels against the all-pairs numpy oracle of the same equations."""
+
+import numpy as np
+import pytest
+from oracle import acceleration, density
+
+from taichi_sph import LiquidGroup, ParticleSystem
+
+TOLERANCE = {"f32": 1e-4, "f64": 1e-10}
+H = 0.05
+
+
+def random_particles(rng, n=1200, box=0.6):
+    """Random points plus points exactly on cell edges and corners and coincident pairs."""
+    x = rng.uniform(0.0, box, size=(n, 2))
+    edges = np.arange(1, int(box / H)) * H
+    x[:40, 0] = rng.choice(edges, 40)
+    x[40:80, 1] = rng.choice(edges, 40)
+    x[80:100] = np.stack([rng.choice(edges, 20), rng.choice(edges, 20)], axis=1)
+    x[100:110] = x[110:120]  # coincident pairs: no division by zero
+    return x
+
+
+def two_groups():
+    return [
+        LiquidGroup(name="water", reference_density=1000.0, bulk_modulus=900.0, viscosity=2.0,
+                    particle_mass=0.9),
+        LiquidGroup(name="oil", reference_density=800.0, bulk_modulus=1500.0, viscosity=0.5,
+                    particle_mass=0.6),
+    ]
+
+
+def build(groups, x, v, labels, gravity=(0.3, -9.81)):
+    system = ParticleSystem(domain=((0.0, 0.0), (0.6, 0.6)), smoothing_length=H,
+                            gravity=gravity, groups=groups)
+    for g in range(len(groups)):
+        sel = labels == g
+        system.add_particles(g, x[sel], v[sel])
+    order = np.concatenate([np.flatnonzero(labels == g) for g in range(len(groups))])
+    return system, order
+
+
+@pytest.mark.parametrize("n_groups", [1, 2])
+def test_density_and_acceleration_match_oracle(precision, n_groups):
+    rng = np.random.default_rng(7)
+    groups = two_groups()[:n_groups]
+    x = random_particles(rng)
+    v = rng.normal(0.0, 1.0, size=x.shape)
+    labels = rng.integers(0, n_groups, size=len(x))
+    system, order = build(groups, x, v, labels)
+    x, v, labels = x[order], v[order], labels[order]  # ids follow the order of adding
+    real = np.float32 if precision == "f32" else np.float64
+    x = x.astype(real).astype(np.float64)  # compare on the positions the kernels see
+    v = v.astype(real).astype(np.float64)
+    mass = np.array([g.particle_mass for g in groups])[labels]
+
+    system.compute_density()
+    rho = system.densities().astype(np.float64)
+    expected = density(x, mass, H)
+    assert np.max(np.abs(rho - expected) / expected) <= TOLERANCE[precision]
+
+    system.compute_acceleration()
+    a = system.accelerations().astype(np.float64)
+    pick = np.array([[g.reference_density, g.bulk_modulus, g.viscosity] for g in groups])[labels]
+    expected_a, scale = acceleration(
+        x, v, rho, mass, pick[:, 0], pick[:, 1], pick[:, 2], H, np.array([0.3, -9.81])
+    )
+    error = np.linalg.norm(a - expected_a, axis=1) / scale
+    assert np.max(error) <= TOLERANCE[precision]
+    assert np.isfinite(a).all()
+
+
+def test_single_group_reduces_to_method_formula(ti_f64):
+    """With one group, p_i + p_j = k (rho_i + rho_j - 2 rho_0): the method's own bracket."""
+    rng = np.random.default_rng(3)
+    group = LiquidGroup(name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0,
+                        particle_mass=1.0)
+    x = rng.uniform(0.0, 0.6, size=(1000, 2))
+    v = rng.normal(size=x.shape)
+    system, _ = build([group], x, v, np.zeros(len(x), int), gravity=(0.0, -9.8))
+    system.compute_density()
+    system.compute_acceleration()
+    rho = system.densities()
+    x_ij = x[:, None] - x[None]
+    r = np.linalg.norm(x_ij, axis=-1)
+    near = (r < H) & ~np.eye(len(x), dtype=bool)
+    q = np.where(near, r / H, 1.0)
+    k, rho0, mu, m = 500.0, 1000.0, 1.0, 1.0
+    bracket = (15 * k * (rho[:, None] + rho[None] - 2 * rho0) * ((1 - q) / q))[..., None] * x_ij \
+        - 40 * mu * (v[:, None] - v[None])
+    f = np.where(near, m / (np.pi * H**4 * rho[None]) * (1 - q), 0.0)[..., None] * bracket
+    a = f.sum(axis=1) / rho[:, None] + np.array([0.0, -9.8])
+    scale = np.linalg.norm(f, axis=-1).sum(axis=1) / rho + 9.8
+    assert np.max(np.linalg.norm(system.accelerations() - a, axis=1) / scale) <= 1e-10
+
+
+def test_default_mass_is_least_squares_fit(ti_f64):
+    """``m = rho0 sum s_i / sum s_i^2`` with ``s_i`` the unit-mass lattice density."""
+    group = LiquidGroup(name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0)
+    dx = 0.02
+    xs, ys = np.meshgrid(np.arange(20) * dx + 0.1, np.arange(15) * dx + 0.1)
+    x = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    system = ParticleSystem(domain=((0, 0), (0.6, 0.6)), smoothing_length=2.1 * dx,
+                            groups=[group])
+    system.add_particles(group, x)
+    s = density(x, np.ones(len(x)), 2.1 * dx)
+    expected = 1000.0 * s.sum() / (s * s).sum()
+    assert system.particle_masses[0] == pytest.approx(expected, rel=1e-10)
+    system.compute_density()
+    residual = system.densities() - 1000.0
+    assert abs(np.dot(residual, system.densities())) <= 1e-6 * np.dot(s, s) * expected**2
+
+
+def test_coincident_particles_stay_finite(ti_f32):
+    group = LiquidGroup(name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0,
+                        particle_mass=1.0)
+    system = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.1, groups=[group])
+    system.add_particles(group, np.array([[0.5, 0.5], [0.5, 0.5], [0.55, 0.5]]),
+                         np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 0.0]]))
+    system.compute_density()
+    system.compute_acceleration()
+    assert np.isfinite(system.accelerations()).all()
+    rho = system.densities()
+    assert rho[0] == pytest.approx(rho[1])
