@@ -10,7 +10,6 @@ other wall, so the reflections run for ``MAX_REFLECTION_PASSES`` passes; a final
 the box is the safety net that keeps every particle inside whatever happens.
 """
 
-
 import taichi as ti
 
 from .state import DIM

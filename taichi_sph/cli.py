@@ -22,22 +22,37 @@ commands:
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m taichi_sph", description=DESCRIPTION,
+        prog="python -m taichi_sph",
+        description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="exit status: 0 done, 1 the run went unstable, 2 bad input, 130 interrupted",
     )
     p.add_argument("scene", help="built-in scene name (see 'list') or path to a scene .toml")
-    p.add_argument("--out", type=Path, default=None, metavar="DIR",
-                   help="output folder (default: ./out/SCENE)")
-    p.add_argument("--arch", choices=["cpu", "gpu", "cuda", "vulkan", "metal"], default="cpu",
-                   help="Taichi backend; gpu falls back to the CPU when no GPU is found "
-                        "(default: cpu)")
+    p.add_argument(
+        "--out", type=Path, default=None, metavar="DIR", help="output folder (default: ./out/SCENE)"
+    )
+    p.add_argument(
+        "--arch",
+        choices=["cpu", "gpu", "cuda", "vulkan", "metal"],
+        default="cpu",
+        help="Taichi backend; gpu falls back to the CPU when no GPU is found (default: cpu)",
+    )
     length = p.add_mutually_exclusive_group()
-    length.add_argument("--duration", type=float, metavar="SECONDS",
-                        help="simulated time (overrides simulation.duration)")
+    length.add_argument(
+        "--duration",
+        type=float,
+        metavar="SECONDS",
+        help="simulated time (overrides simulation.duration)",
+    )
     length.add_argument("--frames", type=int, metavar="N", help="number of video frames")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="SECTION.KEY=VALUE", help="override a config value (repeatable)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a config value (repeatable)",
+    )
     p.add_argument("--seed", type=int, help="seed of the initial jitter (simulation.seed)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.add_argument("--list", action="store_true", help=argparse.SUPPRESS)
@@ -98,9 +113,14 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"{args.scene}: {exc}")
     if report.status == COMPLETED:
         if not args.quiet:
-            print(f"wrote {report.video} ({report.frames} frames, {report.steps} steps, "
-                  f"{report.timings['simulate'] + report.timings['render']:.1f} s)")
+            print(
+                f"wrote {report.video} ({report.frames} frames, {report.steps} steps, "
+                f"{report.timings['simulate'] + report.timings['render']:.1f} s)"
+            )
         return EXIT_OK
-    print(f"stopped: {report.reason}; wrote {report.video} ({report.frames} frames) and "
-          f"{report.manifest}", file=sys.stderr)
+    print(
+        f"stopped: {report.reason}; wrote {report.video} ({report.frames} frames) and "
+        f"{report.manifest}",
+        file=sys.stderr,
+    )
     return EXIT_UNSTABLE if report.status == UNSTABLE else EXIT_INTERRUPTED

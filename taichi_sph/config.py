@@ -45,8 +45,8 @@ class SimulationConfig:
         default="auto",
         metadata=_rule(
             lambda v: v == "auto" or (isinstance(v, float) and v > 0),
-            "must be a positive number of seconds or \"auto\"",
-            "time step (s); \"auto\" takes the stable limit, rounded to fit the frame interval",
+            'must be a positive number of seconds or "auto"',
+            'time step (s); "auto" takes the stable limit, rounded to fit the frame interval',
         ),
     )
     duration: float = field(default=2.5, metadata=_positive("simulated time (s)"))
@@ -58,8 +58,11 @@ class SimulationConfig:
     precision: Literal["f32", "f64"] = "f32"  # float width of the Taichi fields
     jitter: float = field(
         default=0.0,
-        metadata=_rule(lambda v: 0 <= v < 0.5, "must lie in [0, 0.5)",
-                       "random displacement of the initial lattice, in particle spacings"),
+        metadata=_rule(
+            lambda v: 0 <= v < 0.5,
+            "must lie in [0, 0.5)",
+            "random displacement of the initial lattice, in particle spacings",
+        ),
     )
     seed: int = 0  # seed of the random jitter
 
@@ -95,17 +98,27 @@ class LiquidConfig:
 class RenderConfig:
     """The off-screen renderer and the video writer."""
 
-    width: int = field(default=1280, metadata=_rule(lambda v: v >= 16 and v % 2 == 0,
-                                                    "must be even and >= 16", "pixels"))
-    height: int = field(default=720, metadata=_rule(lambda v: v >= 16 and v % 2 == 0,
-                                                    "must be even and >= 16", "pixels"))
+    width: int = field(
+        default=1280,
+        metadata=_rule(lambda v: v >= 16 and v % 2 == 0, "must be even and >= 16", "pixels"),
+    )
+    height: int = field(
+        default=720,
+        metadata=_rule(lambda v: v >= 16 and v % 2 == 0, "must be even and >= 16", "pixels"),
+    )
     fps: int = field(default=30, metadata=_positive("frames per second of simulated time"))
     speed_scale: float = field(default=5.0, metadata=_positive("m/s shaded fully light"))
     particle_scale: float = field(default=1.3, metadata=_positive("disc diameter / spacing"))
     background: str = "#0b1320"  # "#rrggbb"
     wall_colour: str = "#c9d1d9"  # "#rrggbb"
-    quality: int = field(default=23, metadata=_rule(lambda v: 0 <= v <= 51, "must lie in 0..51",
-                                                    "H.264 constant rate factor (lower: better)"))
+    quality: int = field(
+        default=23,
+        metadata=_rule(
+            lambda v: 0 <= v <= 51,
+            "must lie in 0..51",
+            "H.264 constant rate factor (lower: better)",
+        ),
+    )
 
 
 @dataclass(frozen=True)

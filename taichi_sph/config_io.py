@@ -61,7 +61,9 @@ def resolve_scene(source: str | Path) -> Path:
         return scenes[str(source)]
     close = difflib.get_close_matches(str(source), list(scenes), n=1)
     raise ConfigError(
-        str(source), "", f"no such scene file or built-in scene (built-in: {', '.join(scenes)})",
+        str(source),
+        "",
+        f"no such scene file or built-in scene (built-in: {', '.join(scenes)})",
         suggestion=close[0] if close else None,
     )
 
@@ -127,10 +129,13 @@ def _list_entry(entries: list, part: str, key: str) -> Any:
         if isinstance(entry, dict) and entry.get("name") == part:
             return entry
     names = [str(e.get("name")) for e in entries if isinstance(e, dict)]
-    raise ConfigError("--set", key, f"no entry {part!r} (indices 0..{len(entries) - 1}, names {names})")
+    raise ConfigError(
+        "--set", key, f"no entry {part!r} (indices 0..{len(entries) - 1}, names {names})"
+    )
 
 
 # -- generic conversion of TOML values into the dataclasses ------------------------------------
+
 
 def build(cls: type, table: Any, label: str, prefix: str) -> Any:
     """Instance of dataclass ``cls`` from TOML ``table``, checking keys, types and rules."""
@@ -143,7 +148,9 @@ def build(cls: type, table: Any, label: str, prefix: str) -> Any:
         if key not in fields:
             close = difflib.get_close_matches(key, list(fields), n=1)
             raise ConfigError(
-                label, prefix + key, f"unknown key (valid: {', '.join(fields)})",
+                label,
+                prefix + key,
+                f"unknown key (valid: {', '.join(fields)})",
                 suggestion=prefix + close[0] if close else None,
             )
     values = {}
@@ -209,8 +216,13 @@ def _convert(tp: Any, value: Any, label: str, key: str, meta: typing.Mapping) ->
     if origin is Literal:
         if value not in get_args(tp):
             close = difflib.get_close_matches(str(value), [str(a) for a in get_args(tp)], n=1)
-            raise ConfigError(label, key, f"must be {_describe(tp)}", value,
-                              suggestion=close[0] if close else None)
+            raise ConfigError(
+                label,
+                key,
+                f"must be {_describe(tp)}",
+                value,
+                suggestion=close[0] if close else None,
+            )
         return value
     if tp is float:
         if not is_finite_number(value):
@@ -233,6 +245,7 @@ def _convert(tp: Any, value: Any, label: str, key: str, meta: typing.Mapping) ->
 
 # -- rules that span several keys ---------------------------------------------------------------
 
+
 def check_scene(scene: SceneConfig, label: str) -> None:
     """Cross-key rules: ranges, shapes inside the tank, unique names, a stable ``dt``."""
     from .liquid import LiquidGroup, parse_colour
@@ -246,7 +259,8 @@ def check_scene(scene: SceneConfig, label: str) -> None:
     low, high = SMOOTHING_RATIO_RANGE
     if not low <= ratio <= high:
         raise ConfigError(
-            label, "simulation.smoothing_length",
+            label,
+            "simulation.smoothing_length",
             f"must be {low:g} to {high:g} particle spacings (h / spacing = {ratio:.3g})",
             sim.smoothing_length,
         )
@@ -260,7 +274,9 @@ def check_scene(scene: SceneConfig, label: str) -> None:
         try:
             parse_colour(liquid.colour)
         except ValueError:
-            raise ConfigError(label, f"{prefix}.colour", "must be '#rrggbb'", liquid.colour) from None
+            raise ConfigError(
+                label, f"{prefix}.colour", "must be '#rrggbb'", liquid.colour
+            ) from None
         if not liquid.shapes:
             raise ConfigError(label, f"{prefix}.shapes", "at least one shape is required")
         for s, shape in enumerate(liquid.shapes):
@@ -269,18 +285,26 @@ def check_scene(scene: SceneConfig, label: str) -> None:
         try:
             parse_colour(getattr(scene.render, key))
         except ValueError:
-            raise ConfigError(label, f"render.{key}", "must be '#rrggbb'",
-                              getattr(scene.render, key)) from None
-    groups = [LiquidGroup(name=liq.name, reference_density=liq.reference_density,
-                          bulk_modulus=liq.bulk_modulus, viscosity=liq.viscosity)
-              for liq in scene.liquids]
+            raise ConfigError(
+                label, f"render.{key}", "must be '#rrggbb'", getattr(scene.render, key)
+            ) from None
+    groups = [
+        LiquidGroup(
+            name=liq.name,
+            reference_density=liq.reference_density,
+            bulk_modulus=liq.bulk_modulus,
+            viscosity=liq.viscosity,
+        )
+        for liq in scene.liquids
+    ]
     limit = stable_step(sim.smoothing_length, groups, sim.gravity)
     if sim.dt != "auto" and sim.dt > limit.dt:
         raise ConfigError(label, "simulation.dt", f"exceeds the {limit.describe()}", sim.dt)
     frame = 1.0 / scene.render.fps
     if sim.dt != "auto" and sim.dt > frame:
-        raise ConfigError(label, "simulation.dt", f"exceeds the frame interval {frame:.4g} s",
-                          sim.dt)
+        raise ConfigError(
+            label, "simulation.dt", f"exceeds the frame interval {frame:.4g} s", sim.dt
+        )
 
 
 def _check_shape(shape, lo, hi, label: str, key: str) -> None:
@@ -294,13 +318,15 @@ def _check_shape(shape, lo, hi, label: str, key: str) -> None:
         corners = ((a, b), (c, d))
     else:
         if shape.centre is None or shape.radius is None:
-            raise ConfigError(label, f"{key}.{'centre' if shape.centre is None else 'radius'}",
-                              "is required for a disc")
+            raise ConfigError(
+                label,
+                f"{key}.{'centre' if shape.centre is None else 'radius'}",
+                "is required for a disc",
+            )
         (cx, cy), r = shape.centre, shape.radius
         corners = ((cx - r, cy - r), (cx + r, cy + r))
     for x, y in corners:
         if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
-            raise ConfigError(label, key, f"fluid outside the domain {list(lo)}-{list(hi)}",
-                              [x, y])
+            raise ConfigError(label, key, f"fluid outside the domain {list(lo)}-{list(hi)}", [x, y])
     if not all(math.isfinite(v) for v in shape.velocity):
         raise ConfigError(label, f"{key}.velocity", "must be finite", list(shape.velocity))

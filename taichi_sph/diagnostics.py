@@ -1,6 +1,5 @@
 """Reductions over the particles: health (non-finite values, top speed), momentum, energy."""
 
-
 import taichi as ti
 
 from .state import DIM

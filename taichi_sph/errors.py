@@ -24,7 +24,9 @@ class ConfigError(Exception):
         super().__init__(str(self))
 
     def __str__(self) -> str:
-        text = f"{self.source}: {self.key}: {self.rule}" if self.key else f"{self.source}: {self.rule}"
+        text = (
+            f"{self.source}: {self.key}: {self.rule}" if self.key else f"{self.source}: {self.rule}"
+        )
         if self.value is not _NO_VALUE:
             text += f" (got {self.value!r})"
         if self.suggestion:

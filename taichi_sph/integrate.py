@@ -5,7 +5,6 @@ the drift uses the *new* velocity, which makes the scheme symplectic (the method
 ``r^{n+1} = r^n + v^n dt`` would be explicit Euler).
 """
 
-
 import taichi as ti
 
 

@@ -17,14 +17,13 @@ as ``(1 - q) h x_ij / r`` and taken as zero for coincident particles. Between gr
 ``mu_ij`` is the arithmetic mean of the two viscosities.
 """
 
-
 import math
 
 import taichi as ti
 
 from .smoothing import w_poly6
-from .state import DIM
 from .spatial_hash import for_each_neighbour
+from .state import DIM
 
 PRESSURE_FACTOR = 15.0
 """The method's pressure coefficient: ``15 = 30 / 2`` from the 2D spiky gradient."""

@@ -29,8 +29,10 @@ class Progress:
         eta = elapsed / fraction - elapsed if fraction > 0 else 0.0
         filled = int(BAR_WIDTH * fraction)
         bar = "#" * filled + "." * (BAR_WIDTH - filled)
-        line = (f"{self.label} [{bar}] {done}/{self.total} {status} "
-                f"{elapsed:5.1f}s elapsed, {eta:5.1f}s left")
+        line = (
+            f"{self.label} [{bar}] {done}/{self.total} {status} "
+            f"{elapsed:5.1f}s elapsed, {eta:5.1f}s left"
+        )
         if self.tty:
             self.stream.write("\r" + line)
             self.stream.flush()

@@ -30,18 +30,34 @@ class Renderer:
     returns an array (height, width, 3) of uint8, row 0 at the top.
     """
 
-    def __init__(self, *, width, height, lower, upper, palette, disc_diameter, speed_scale,
-                 background, wall_colour):
+    def __init__(
+        self,
+        *,
+        width,
+        height,
+        lower,
+        upper,
+        palette,
+        disc_diameter,
+        speed_scale,
+        background,
+        wall_colour,
+    ):
         self.width, self.height = int(width), int(height)
         lo, hi = np.asarray(lower, float), np.asarray(upper, float)
         margin = MARGIN_FRACTION * self.height + WALL_THICKNESS_PX
         extent = hi - lo
-        self.scale = float(min((self.width - 2 * margin) / extent[0],
-                               (self.height - 2 * margin) / extent[1]))
+        self.scale = float(
+            min((self.width - 2 * margin) / extent[0], (self.height - 2 * margin) / extent[1])
+        )
         drawn = extent * self.scale
         self.origin = ((self.width - drawn[0]) / 2, (self.height - drawn[1]) / 2)
-        self.tank = (self.origin[0], self.origin[1], self.origin[0] + drawn[0],
-                     self.origin[1] + drawn[1])
+        self.tank = (
+            self.origin[0],
+            self.origin[1],
+            self.origin[0] + drawn[0],
+            self.origin[1] + drawn[1],
+        )
         self.lower = (float(lo[0]), float(lo[1]))
         self.radius_px = max(0.5, 0.5 * disc_diameter * self.scale)
         self.speed_scale = float(speed_scale)
@@ -107,8 +123,10 @@ def _compose(r: ti.template()):
         py = r.height - 1 - row
         w = r.weight[col, py]
         inside = r.tank[0] <= col + 0.5 <= r.tank[2] and r.tank[1] <= py + 0.5 <= r.tank[3]
-        near = (r.tank[0] - t <= col + 0.5 <= r.tank[2] + t
-                and r.tank[1] - t <= py + 0.5 <= r.tank[3] + t)
+        near = (
+            r.tank[0] - t <= col + 0.5 <= r.tank[2] + t
+            and r.tank[1] - t <= py + 0.5 <= r.tank[3] + t
+        )
         out = bg * OUTSIDE_DIMMING
         if inside:
             out = bg

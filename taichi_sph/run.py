@@ -42,8 +42,9 @@ class RunReport:
     frames: int = 0
     steps: int = 0
     simulated_time: float = 0.0
-    timings: dict = field(default_factory=lambda: {"setup": 0.0, "simulate": 0.0,
-                                                   "render": 0.0, "encode": 0.0})
+    timings: dict = field(
+        default_factory=lambda: {"setup": 0.0, "simulate": 0.0, "render": 0.0, "encode": 0.0}
+    )
     video: Path | None = None
     manifest: Path | None = None
 
@@ -55,17 +56,19 @@ def health_problem(system: ParticleSystem, speed_limit: float, t: float) -> str 
         return f"{bad} particle(s) have a NaN or infinite position or velocity at t = {t:.4g} s"
     top = system.max_speed()
     if top > speed_limit:
-        return (f"a particle reached {top:.3g} m/s, above the sound speed {speed_limit:.3g} m/s, "
-                f"at t = {t:.4g} s; lower simulation.dt or raise bulk_modulus or viscosity")
+        return (
+            f"a particle reached {top:.3g} m/s, above the sound speed {speed_limit:.3g} m/s, "
+            f"at t = {t:.4g} s; lower simulation.dt or raise bulk_modulus or viscosity"
+        )
     return None
 
 
-class _Terminated(Exception):
+class _TerminatedError(Exception):
     pass
 
 
 def _on_sigterm(signum, frame):
-    raise _Terminated
+    raise _TerminatedError
 
 
 def frame_count(scene: SceneConfig, frames: int | None) -> int:
@@ -79,15 +82,21 @@ def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
     """The scene's renderer."""
     r = scene.render
     return Renderer(
-        width=r.width, height=r.height, lower=scene.domain.lower, upper=scene.domain.upper,
+        width=r.width,
+        height=r.height,
+        lower=scene.domain.lower,
+        upper=scene.domain.upper,
         palette=[g.rgb for g in system.groups],
         disc_diameter=r.particle_scale * scene.simulation.particle_spacing,
-        speed_scale=r.speed_scale, background=r.background, wall_colour=r.wall_colour,
+        speed_scale=r.speed_scale,
+        background=r.background,
+        wall_colour=r.wall_colour,
     )
 
 
-def run_scene(scene: SceneConfig, out_dir: Path, *, frames: int | None = None,
-              quiet: bool = False) -> RunReport:
+def run_scene(
+    scene: SceneConfig, out_dir: Path, *, frames: int | None = None, quiet: bool = False
+) -> RunReport:
     """Run ``scene`` into ``out_dir`` and return the :class:`RunReport`."""
     out_dir.mkdir(parents=True, exist_ok=True)
     report = RunReport(video=out_dir / f"{scene.name}.mp4", manifest=out_dir / "manifest.json")
@@ -122,10 +131,13 @@ def run_scene(scene: SceneConfig, out_dir: Path, *, frames: int | None = None,
                 report.frames += 1
                 clock = _lap(report, "encode", clock)
                 bar.update(k + 1, f"t={report.simulated_time:.2f}s")
-    except (KeyboardInterrupt, _Terminated) as exc:
+    except (KeyboardInterrupt, _TerminatedError) as exc:
         report.status = INTERRUPTED
-        report.reason = "interrupted by Ctrl-C" if isinstance(exc, KeyboardInterrupt) else (
-            "terminated by SIGTERM")
+        report.reason = (
+            "interrupted by Ctrl-C"
+            if isinstance(exc, KeyboardInterrupt)
+            else ("terminated by SIGTERM")
+        )
     finally:
         signal.signal(signal.SIGTERM, previous)
         bar.finish()
@@ -141,14 +153,16 @@ def _lap(report: RunReport, phase: str, since: float) -> float:
     return now
 
 
-def write_config(scene: SceneConfig, system: ParticleSystem, stepping: Stepping,
-                 path: Path) -> None:
+def write_config(
+    scene: SceneConfig, system: ParticleSystem, stepping: Stepping, path: Path
+) -> None:
     """The resolved scene with the derived quantities (masses, step) as JSON."""
     resolved = dataclasses.asdict(scene)
     resolved["derived"] = {
         "particles": system.n_particles,
-        "particle_masses": dict(zip([g.name for g in system.groups],
-                                    system.particle_masses.tolist(), strict=True)),
+        "particle_masses": dict(
+            zip([g.name for g in system.groups], system.particle_masses.tolist(), strict=True)
+        ),
         "dt": stepping.dt,
         "steps_per_frame": stepping.steps_per_frame,
         "stable_step": dataclasses.asdict(system.stable_step()),
@@ -157,8 +171,15 @@ def write_config(scene: SceneConfig, system: ParticleSystem, stepping: Stepping,
     _write_json(path, resolved)
 
 
-def write_manifest(report: RunReport, scene: SceneConfig, system: ParticleSystem,
-                   stepping: Stepping, wall: float, started, path: Path) -> None:
+def write_manifest(
+    report: RunReport,
+    scene: SceneConfig,
+    system: ParticleSystem,
+    stepping: Stepping,
+    wall: float,
+    started,
+    path: Path,
+) -> None:
     """What ran, where, how fast, and why it stopped."""
     rt = runtime.current()
     n = system.n_particles

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from dataclasses import dataclass
 
@@ -44,6 +45,37 @@ def _arch_name(arch: object) -> str:
     return "cpu" if name in ("x64", "arm64") else name
 
 
+PROBE_TIMEOUT_S = 120
+"""Longest wait for the subprocess that checks whether a GPU backend starts."""
+
+_PROBE = (
+    "import taichi as ti; ti.init(arch=getattr(ti, {arch!r}), log_level=ti.ERROR); "
+    "print('ARCH=' + str(ti.lang.impl.current_cfg().arch).rsplit('.', 1)[-1])"
+)
+
+
+def probe_gpu(arch: str) -> str | None:
+    """The backend Taichi actually starts for ``arch`` (gpu, cuda, vulkan, metal), or None.
+
+    Runs in a subprocess: on a machine without a GPU driver some Taichi backends crash the
+    process instead of raising, and that must not take the caller down.
+    """
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", _PROBE.format(arch=arch)],
+            capture_output=True,
+            text=True,
+            timeout=PROBE_TIMEOUT_S,
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    for line in proc.stdout.splitlines():
+        if line.startswith("ARCH="):
+            found = _arch_name(line[5:])
+            return None if found == "cpu" else found
+    return None
+
+
 def init(arch: str = "cpu", precision: str = "f32", *, quiet: bool = False, **ti_kwargs) -> Runtime:
     """Start Taichi on ``arch`` (cpu, gpu, cuda, vulkan, metal) with floats of ``precision``.
 
@@ -58,14 +90,18 @@ def init(arch: str = "cpu", precision: str = "f32", *, quiet: bool = False, **ti
         raise RuntimeSetupError(f"unknown precision {precision!r}; choose f32 or f64")
     ti_kwargs.setdefault("log_level", ti.WARN)
     ti_kwargs.setdefault("offline_cache", True)
+    target = "cpu"
+    if arch != "cpu":
+        found = probe_gpu(arch)
+        if found is None and arch != "gpu":
+            raise RuntimeSetupError(
+                f"arch {arch!r} is not available on this machine; try --arch cpu"
+            )
+        target = found or "cpu"
     fp = ti.f32 if precision == "f32" else ti.f64
-    ti.init(arch=getattr(ti, arch), default_fp=fp, default_ip=ti.i32, **ti_kwargs)
+    ti.init(arch=getattr(ti, target), default_fp=fp, default_ip=ti.i32, **ti_kwargs)
     actual = _arch_name(ti.lang.impl.current_cfg().arch)
     fell_back = arch != "cpu" and actual == "cpu"
-    if fell_back and arch != "gpu":
-        ti.reset()
-        _current = None
-        raise RuntimeSetupError(f"arch {arch!r} is not available on this machine; try --arch cpu")
     if fell_back and not quiet:
         print("taichi_sph: no GPU backend is available, running on the CPU", file=sys.stderr)
     _current = Runtime(requested_arch=arch, arch=actual, precision=precision, fell_back=fell_back)

@@ -11,7 +11,6 @@ description): its integral over the disc of radius ``h`` is 1 where it is a dens
 All vanish for ``r >= h``; callers only evaluate them for ``r < h``.
 """
 
-
 import math
 
 import taichi as ti

@@ -17,7 +17,6 @@ sort each bucket by stable particle id (so results do not depend on thread timin
 reorder all particle data by bucket (:func:`taichi_sph.state.permute`) for memory locality.
 """
 
-
 import math
 
 import taichi as ti
@@ -153,7 +152,14 @@ def _sort_buckets_by_id(grid: ti.template(), state: ti.template()):
 
 @ti.func
 def _visit_run(
-    state: ti.template(), model: ti.template(), i, xi, h2, begin, end, task: ti.template(),
+    state: ti.template(),
+    model: ti.template(),
+    i,
+    xi,
+    h2,
+    begin,
+    end,
+    task: ti.template(),
     acc: ti.template(),
 ):
     for j in range(begin, end):
@@ -165,7 +171,11 @@ def _visit_run(
 
 @ti.func
 def for_each_neighbour(
-    grid: ti.template(), state: ti.template(), model: ti.template(), i, task: ti.template(),
+    grid: ti.template(),
+    state: ti.template(),
+    model: ti.template(),
+    i,
+    task: ti.template(),
     acc: ti.template(),
 ):
     """Call ``task(state, model, i, j, x_ij, r2, acc)`` for every particle ``j`` (``i`` itself

@@ -5,7 +5,6 @@ hash reorders particles by cell each step, so entry ``k`` holds the particle who
 (its index in order of :meth:`ParticleSystem.add_particles`) is ``pid[k]``.
 """
 
-
 import numpy as np
 import taichi as ti
 

@@ -65,8 +65,9 @@ class ParticleSystem:
         self._pending_x: list[np.ndarray] = []
         self._pending_v: list[np.ndarray] = []
         self._pending_g: list[np.ndarray] = []
-        self._masses = np.array([np.nan if g.particle_mass is None else g.particle_mass
-                                 for g in self.groups])
+        self._masses = np.array(
+            [np.nan if g.particle_mass is None else g.particle_mass for g in self.groups]
+        )
         self._n = 0
         self._state: ParticleState | None = None
         self._model: Model | None = None
@@ -86,7 +87,9 @@ class ParticleSystem:
             for k, g in enumerate(self.groups):
                 if g.name == group:
                     return k
-            raise ValueError(f"no group named {group!r}; groups are {[g.name for g in self.groups]}")
+            raise ValueError(
+                f"no group named {group!r}; groups are {[g.name for g in self.groups]}"
+            )
         k = int(group)
         if not 0 <= k < len(self.groups):
             raise ValueError(f"group index {k} out of range 0..{len(self.groups) - 1}")
@@ -180,8 +183,11 @@ class ParticleSystem:
         ``rho_i = sum_g m_g S_ig`` with ``S_ig`` the unit-mass density that group ``g`` gives
         particle ``i``; groups with a given mass enter as known terms.
         """
-        unknown = [k for k in range(len(self.groups))
-                   if np.isnan(self._masses[k]) and np.any(group_of == k)]
+        unknown = [
+            k
+            for k in range(len(self.groups))
+            if np.isnan(self._masses[k]) and np.any(group_of == k)
+        ]
         if not unknown:
             return
         columns = []
@@ -197,7 +203,9 @@ class ParticleSystem:
         solution, *_ = np.linalg.lstsq(s[:, unknown], rhs, rcond=None)
         for k, m in zip(unknown, solution, strict=True):
             if not m > 0:
-                raise ValueError(f"could not derive a positive mass for group {self.groups[k].name!r}")
+                raise ValueError(
+                    f"could not derive a positive mass for group {self.groups[k].name!r}"
+                )
             self._masses[k] = m
         self._load_model(np.nan_to_num(self._masses, nan=0.0))
 
@@ -238,8 +246,12 @@ class ParticleSystem:
         self._ensure_ready()
         if self._n:
             collide_walls(
-                self._state, self._n, self.lower.tolist(), self.upper.tolist(),
-                self.wall_restitution, float(dt),
+                self._state,
+                self._n,
+                self.lower.tolist(),
+                self.upper.tolist(),
+                self.wall_restitution,
+                float(dt),
             )
         self._hash_current = False
 

@@ -31,8 +31,14 @@ class VideoWriter:
             quality=None,
             macro_block_size=2,
             ffmpeg_log_level="error",
-            output_params=["-crf", str(int(quality)), "-preset", ENCODER_PRESET,
-                           "-movflags", "+faststart"],
+            output_params=[
+                "-crf",
+                str(int(quality)),
+                "-preset",
+                ENCODER_PRESET,
+                "-movflags",
+                "+faststart",
+            ],
         )
 
     def append(self, frame: np.ndarray) -> None:

@@ -9,15 +9,17 @@ from taichi_sph.scenes import build_system, choose_stepping
 
 
 def water(mass=1.0, mu=1.0, k=100.0):
-    return LiquidGroup(name="water", reference_density=1000.0, bulk_modulus=k, viscosity=mu,
-                       particle_mass=mass)
+    return LiquidGroup(
+        name="water", reference_density=1000.0, bulk_modulus=k, viscosity=mu, particle_mass=mass
+    )
 
 
 def test_lone_particle_follows_symplectic_euler_closed_form(ti_f64):
     g = np.array([0.0, -9.81])
     x0, v0, dt, n = np.array([0.5, 0.9]), np.array([0.3, 0.1]), 1e-3, 200
-    system = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.05, gravity=g,
-                            groups=[water()])
+    system = ParticleSystem(
+        domain=((0, 0), (1, 1)), smoothing_length=0.05, gravity=g, groups=[water()]
+    )
     system.add_particles("water", x0[None], v0[None])
     for _ in range(n):
         system.step(dt)
@@ -31,8 +33,13 @@ def test_lone_particle_follows_symplectic_euler_closed_form(ti_f64):
 
 def test_wall_bounce_back_steps_reflects_and_damps(ti_f64):
     d, dt = 0.75, 0.01
-    system = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.05, gravity=(0, 0),
-                            groups=[water()], wall_restitution=d)
+    system = ParticleSystem(
+        domain=((0, 0), (1, 1)),
+        smoothing_length=0.05,
+        gravity=(0, 0),
+        groups=[water()],
+        wall_restitution=d,
+    )
     system.add_particles("water", np.array([[0.01, 0.5]]), np.array([[-2.0, 0.5]]))
     system.step(dt)
     x = np.array([0.01 - 0.02, 0.5 + 0.005])  # after the drift: crossed x = 0
@@ -54,8 +61,12 @@ def test_no_particle_leaves_the_box_even_at_corners(ti_f32, corner):
     x = c + inward * rng.uniform(0.0, 0.01, (n, 2))
     angle = rng.uniform(0, 2 * np.pi, n)
     v = 20.0 * np.stack([np.cos(angle), np.sin(angle)], axis=1) - 10.0 * inward
-    system = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.002, gravity=(0, -9.81),
-                            groups=[water(mass=1e-6, mu=0.0)])
+    system = ParticleSystem(
+        domain=((0, 0), (1, 1)),
+        smoothing_length=0.002,
+        gravity=(0, -9.81),
+        groups=[water(mass=1e-6, mu=0.0)],
+    )
     system.add_particles("water", x, v)
     for _ in range(3):
         system.step(dt)
@@ -69,8 +80,12 @@ def test_momentum_is_conserved_without_walls_and_gravity(ti_f64):
     xs, ys = np.meshgrid(np.arange(20) * dx + 0.4, np.arange(20) * dx + 0.4)
     x = np.stack([xs.ravel(), ys.ravel()], 1) + rng.uniform(-0.2, 0.2, (400, 2)) * dx
     v = rng.normal(0.0, 0.05, x.shape) + np.array([0.05, -0.02])
-    system = ParticleSystem(domain=((0, 0), (1.2, 1.2)), smoothing_length=2.1 * dx,
-                            gravity=(0, 0), groups=[water(mass=None, mu=2.0, k=400.0)])
+    system = ParticleSystem(
+        domain=((0, 0), (1.2, 1.2)),
+        smoothing_length=2.1 * dx,
+        gravity=(0, 0),
+        groups=[water(mass=None, mu=2.0, k=400.0)],
+    )
     system.add_particles("water", x, v)
     mass0, p0 = system.total_mass(), system.total_momentum()
     scale = system.particle_masses[0] * np.abs(v).sum()
@@ -85,9 +100,15 @@ def test_momentum_is_conserved_without_walls_and_gravity(ti_f64):
 def small_dam_break(overrides=()):
     """The dam break at 20 particles across the column; the viscosity keeps its ratio to
     ``h c`` (the method's viscosity is what damps its acoustic noise, so it scales with h)."""
-    scene = load_scene("dam_break", [
-        "simulation.particle_spacing=0.05", "simulation.smoothing_length=0.105",
-        "liquids.water.viscosity=64", *overrides])
+    scene = load_scene(
+        "dam_break",
+        [
+            "simulation.particle_spacing=0.05",
+            "simulation.smoothing_length=0.105",
+            "liquids.water.viscosity=64",
+            *overrides,
+        ],
+    )
     system = build_system(scene)
     return scene, system, choose_stepping(scene, system)
 

@@ -23,16 +23,27 @@ def random_particles(rng, n=1200, box=0.6):
 
 def two_groups():
     return [
-        LiquidGroup(name="water", reference_density=1000.0, bulk_modulus=900.0, viscosity=2.0,
-                    particle_mass=0.9),
-        LiquidGroup(name="oil", reference_density=800.0, bulk_modulus=1500.0, viscosity=0.5,
-                    particle_mass=0.6),
+        LiquidGroup(
+            name="water",
+            reference_density=1000.0,
+            bulk_modulus=900.0,
+            viscosity=2.0,
+            particle_mass=0.9,
+        ),
+        LiquidGroup(
+            name="oil",
+            reference_density=800.0,
+            bulk_modulus=1500.0,
+            viscosity=0.5,
+            particle_mass=0.6,
+        ),
     ]
 
 
 def build(groups, x, v, labels, gravity=(0.3, -9.81)):
-    system = ParticleSystem(domain=((0.0, 0.0), (0.6, 0.6)), smoothing_length=H,
-                            gravity=gravity, groups=groups)
+    system = ParticleSystem(
+        domain=((0.0, 0.0), (0.6, 0.6)), smoothing_length=H, gravity=gravity, groups=groups
+    )
     for g in range(len(groups)):
         sel = labels == g
         system.add_particles(g, x[sel], v[sel])
@@ -73,8 +84,9 @@ def test_density_and_acceleration_match_oracle(precision, n_groups):
 def test_single_group_reduces_to_method_formula(ti_f64):
     """With one group, p_i + p_j = k (rho_i + rho_j - 2 rho_0): the method's own bracket."""
     rng = np.random.default_rng(3)
-    group = LiquidGroup(name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0,
-                        particle_mass=1.0)
+    group = LiquidGroup(
+        name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0, particle_mass=1.0
+    )
     x = rng.uniform(0.0, 0.6, size=(1000, 2))
     v = rng.normal(size=x.shape)
     system, _ = build([group], x, v, np.zeros(len(x), int), gravity=(0.0, -9.8))
@@ -86,8 +98,9 @@ def test_single_group_reduces_to_method_formula(ti_f64):
     near = (r < H) & ~np.eye(len(x), dtype=bool)
     q = np.where(near, r / H, 1.0)
     k, rho0, mu, m = 500.0, 1000.0, 1.0, 1.0
-    bracket = (15 * k * (rho[:, None] + rho[None] - 2 * rho0) * ((1 - q) / q))[..., None] * x_ij \
-        - 40 * mu * (v[:, None] - v[None])
+    bracket = (15 * k * (rho[:, None] + rho[None] - 2 * rho0) * ((1 - q) / q))[
+        ..., None
+    ] * x_ij - 40 * mu * (v[:, None] - v[None])
     f = np.where(near, m / (np.pi * H**4 * rho[None]) * (1 - q), 0.0)[..., None] * bracket
     a = f.sum(axis=1) / rho[:, None] + np.array([0.0, -9.8])
     scale = np.linalg.norm(f, axis=-1).sum(axis=1) / rho + 9.8
@@ -100,8 +113,7 @@ def test_default_mass_is_least_squares_fit(ti_f64):
     dx = 0.02
     xs, ys = np.meshgrid(np.arange(20) * dx + 0.1, np.arange(15) * dx + 0.1)
     x = np.stack([xs.ravel(), ys.ravel()], axis=1)
-    system = ParticleSystem(domain=((0, 0), (0.6, 0.6)), smoothing_length=2.1 * dx,
-                            groups=[group])
+    system = ParticleSystem(domain=((0, 0), (0.6, 0.6)), smoothing_length=2.1 * dx, groups=[group])
     system.add_particles(group, x)
     s = density(x, np.ones(len(x)), 2.1 * dx)
     expected = 1000.0 * s.sum() / (s * s).sum()
@@ -112,11 +124,15 @@ def test_default_mass_is_least_squares_fit(ti_f64):
 
 
 def test_coincident_particles_stay_finite(ti_f32):
-    group = LiquidGroup(name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0,
-                        particle_mass=1.0)
+    group = LiquidGroup(
+        name="w", reference_density=1000.0, bulk_modulus=500.0, viscosity=1.0, particle_mass=1.0
+    )
     system = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.1, groups=[group])
-    system.add_particles(group, np.array([[0.5, 0.5], [0.5, 0.5], [0.55, 0.5]]),
-                         np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 0.0]]))
+    system.add_particles(
+        group,
+        np.array([[0.5, 0.5], [0.5, 0.5], [0.55, 0.5]]),
+        np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 0.0]]),
+    )
     system.compute_density()
     system.compute_acceleration()
     assert np.isfinite(system.accelerations()).all()

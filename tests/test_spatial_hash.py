@@ -47,8 +47,9 @@ def hash_neighbours(system: ParticleSystem) -> list[set[int]]:
 
 
 def make(points, h, domain=((0.0, 0.0), (1.0, 1.0))):
-    group = LiquidGroup(name="w", reference_density=1.0, bulk_modulus=1.0, viscosity=0.0,
-                        particle_mass=1.0)
+    group = LiquidGroup(
+        name="w", reference_density=1.0, bulk_modulus=1.0, viscosity=0.0, particle_mass=1.0
+    )
     system = ParticleSystem(domain=domain, smoothing_length=h, groups=[group])
     system.add_particles(group, points)
     return system

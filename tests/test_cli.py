@@ -1,0 +1,204 @@
+"""The command line: a whole run's files, listing, and one-line errors for bad input."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import imageio.v2 as imageio
+import pytest
+from conftest import start
+
+from taichi_sph import cli, runtime
+from taichi_sph.system import ParticleSystem
+
+TINY = """\
+description = "tiny test scene"
+[domain]
+lower = [0.0, 0.0]
+upper = [1.0, 0.6]
+[simulation]
+particle_spacing = 0.05
+smoothing_length = 0.105
+[[liquids]]
+name = "water"
+bulk_modulus = 400.0
+viscosity = 30.0
+[[liquids.shapes]]
+kind = "box"
+lower = [0.0, 0.0]
+upper = [0.3, 0.5]
+[render]
+width = 160
+height = 96
+"""
+
+
+def frames_in(path):
+    return [f for f in imageio.get_reader(str(path))]
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    start("f32")
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+def run_cli(*args):
+    return cli.main([str(a) for a in args] + ["--arch", runtime.default_arch()])
+
+
+def test_run_writes_video_config_and_manifest(tiny, tmp_path):
+    out = tmp_path / "out"
+    assert run_cli(tiny, "--out", out, "--frames", "3", "--quiet") == 0
+    frames = frames_in(out / "tiny.mp4")
+    assert len(frames) == 3 and frames[0].shape == (96, 160, 3)
+    config = json.loads((out / "config.json").read_text())
+    assert config["simulation"]["particle_spacing"] == 0.05
+    assert config["derived"]["particles"] == 60
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "completed" and manifest["frames"] == 3
+    assert manifest["particles"] == 60 and manifest["steps"] > 0
+    assert manifest["particle_steps_per_second"] > 0
+    assert manifest["simulated_time"] == pytest.approx(2 / 30)
+    for key in ("taichi_sph", "taichi", "numpy", "python"):
+        assert manifest["versions"][key]
+
+
+def test_duration_and_set_overrides(tiny, tmp_path):
+    out = tmp_path / "o"
+    assert (
+        run_cli(tiny, "--out", out, "--duration", "0.1", "--set", "render.fps=20", "--quiet") == 0
+    )
+    assert len(frames_in(out / "tiny.mp4")) == 3  # t = 0, 0.05, 0.1
+
+
+def test_unstable_run_stops_and_keeps_its_video(tiny, tmp_path, capsys):
+    out = tmp_path / "u"
+    code = run_cli(
+        tiny,
+        "--out",
+        out,
+        "--frames",
+        "20",
+        "--quiet",
+        "--set",
+        "liquids.water.bulk_modulus=0.0001",
+    )
+    assert code == cli.EXIT_UNSTABLE
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "unstable" and "sound speed" in manifest["reason"]
+    assert len(frames_in(out / "tiny.mp4")) == manifest["frames"] >= 1
+    assert "stopped:" in capsys.readouterr().err
+
+
+def test_interrupted_run_leaves_playable_video(tiny, tmp_path, monkeypatch):
+    calls = {"n": 0}
+    real_step = ParticleSystem.step
+
+    def step(self, dt):
+        calls["n"] += 1
+        if calls["n"] > 30:
+            raise KeyboardInterrupt
+        real_step(self, dt)
+
+    monkeypatch.setattr(ParticleSystem, "step", step)
+    out = tmp_path / "i"
+    assert run_cli(tiny, "--out", out, "--frames", "50", "--quiet") == cli.EXIT_INTERRUPTED
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted"
+    assert len(frames_in(out / "tiny.mp4")) == manifest["frames"] >= 1
+
+
+def test_list_shows_builtin_scenes(capsys):
+    assert cli.main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    names = {line.split()[0] for line in lines}
+    assert {"dam_break", "drop"} <= names
+    assert all(len(line.split(None, 1)) == 2 for line in lines)  # each has a description
+
+
+BAD = {
+    "missing file": (None, "scene file not found"),
+    "syntax": ("[simulation\n", "TOML syntax error"),
+    "unknown key": (
+        TINY.replace("particle_spacing", "particle_spacng"),
+        "simulation.particle_spacng: unknown key",
+    ),
+    "wrong type": (
+        TINY.replace("bulk_modulus = 400.0", 'bulk_modulus = "hard"'),
+        "liquids.0.bulk_modulus: must be a finite number",
+    ),
+    "negative h": (
+        TINY.replace("smoothing_length = 0.105", "smoothing_length = -0.1"),
+        "simulation.smoothing_length: must be > 0",
+    ),
+    "outside": (
+        TINY.replace("upper = [0.3, 0.5]", "upper = [0.3, 0.9]"),
+        "fluid outside the domain",
+    ),
+    "unstable dt": (
+        TINY.replace("smoothing_length = 0.105", "smoothing_length = 0.105\ndt = 0.01"),
+        "simulation.dt: exceeds the stable limit",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_config_is_one_line_and_exit_2(case, tmp_path, capsys):
+    text, message = BAD[case]
+    path = tmp_path / "scene.toml"
+    if text is not None:
+        path.write_text(text)
+    assert cli.main([str(path), "--out", str(tmp_path / "o")]) == cli.EXIT_BAD_INPUT
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error: ")
+    assert message in err and str(path) in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_misspelt_key_gets_a_suggestion(tmp_path, capsys):
+    path = tmp_path / "scene.toml"
+    path.write_text(TINY.replace("viscosity", "viscosty"))
+    assert cli.main([str(path)]) == 2
+    assert "did you mean 'liquids.0.viscosity'?" in capsys.readouterr().err
+
+
+def test_unknown_scene_name_suggests_builtin(capsys):
+    assert cli.main(["dam_brek"]) == 2
+    assert "did you mean 'dam_break'?" in capsys.readouterr().err
+
+
+def test_bad_override_is_reported(capsys):
+    assert cli.main(["dam_break", "--set", "simulation.dtt=0.1"]) == 2
+    assert "did you mean 'simulation.dt'?" in capsys.readouterr().err
+
+
+def test_bad_input_from_the_shell_has_no_traceback(tmp_path):
+    path = tmp_path / "scene.toml"
+    path.write_text(TINY.replace('kind = "box"', 'kind = "blob"'))
+    proc = subprocess.run(
+        [sys.executable, "-m", "taichi_sph", str(path)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert "liquids.0.shapes.0.kind: must be one of 'box', 'disc'" in proc.stderr
+
+
+@pytest.mark.skipif(runtime.default_arch() != "cpu", reason="checks the fallback without a GPU")
+def test_gpu_falls_back_to_cpu_with_one_line(tmp_path):
+    code = textwrap.dedent("""
+        from taichi_sph import runtime
+        rt = runtime.init("gpu")
+        print(rt.arch)
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0
+    if proc.stdout.strip() == "cpu":
+        assert "no GPU backend is available, running on the CPU" in proc.stderr
