@@ -1,8 +1,18 @@
 """taichi_sph: a 2D smoothed-particle-hydrodynamics fluid simulator on Taichi."""
 
-from .liquid import Liquid, LiquidGroup
-from .runtime import init
-from .system import ParticleSystem
+import contextlib as _contextlib
+import io as _io
+import os as _os
+
+# Taichi prints a banner on import; hide it, and tell Taichi not to mistake the hidden stdout
+# for a notebook's (it would then buffer its own prints).
+_os.environ.setdefault("TI_ENABLE_PYBUF", "0")
+with _contextlib.redirect_stdout(_io.StringIO()):
+    import taichi as _taichi  # noqa: F401  (importing it prints a banner on stdout)
+
+from .liquid import Liquid, LiquidGroup  # noqa: E402
+from .runtime import init  # noqa: E402
+from .system import ParticleSystem  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -1,7 +1,8 @@
 """One run of a scene: step, render, encode, watch for blow-ups, and record what happened.
 
 Beside the video ``<scene>.mp4`` the run writes ``config.json`` (the resolved scene) before the
-first step and ``manifest.json`` (versions, arch, counts, timings, why it stopped) at the end,
+first step, and ``preview.png`` (a strip of six frames) and ``manifest.json`` (versions, arch,
+counts, timings, why it stopped) at the end,
 whatever ends it: completion, an unstable state, Ctrl-C or SIGTERM.
 """
 
@@ -28,7 +29,7 @@ from .render import Renderer
 from .scenes import Stepping, build_system, choose_stepping
 from .system import ParticleSystem
 from .timestep import max_speed
-from .video import VideoWriter
+from .video import PreviewStrip, VideoWriter
 
 COMPLETED, UNSTABLE, INTERRUPTED = "completed", "unstable", "interrupted"
 
@@ -47,6 +48,7 @@ class RunReport:
     )
     video: Path | None = None
     manifest: Path | None = None
+    preview: Path | None = None
 
 
 def health_problem(system: ParticleSystem, speed_limit: float, t: float) -> str | None:
@@ -108,7 +110,16 @@ def run_scene(
     write_config(scene, system, stepping, out_dir / "config.json")
     renderer = make_renderer(scene, system)
     limit = max_speed(system.groups)
+    if not quiet:
+        rt = runtime.current()
+        print(
+            f"taichi_sph {__version__}: {scene.name} on {rt.arch} ({rt.precision}), "
+            f"{system.n_particles} particles, dt = {stepping.dt:.3g} s, "
+            f"{(n_frames - 1) * stepping.steps_per_frame} steps, {n_frames} frames",
+            flush=True,
+        )
     bar = Progress(n_frames, scene.name, enabled=not quiet)
+    preview = PreviewStrip(out_dir / "preview.png", n_frames)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     clock = time.perf_counter()
     report.timings["setup"] = clock - wall0
@@ -128,6 +139,7 @@ def run_scene(
                 image = renderer.render(system.state, system.n_particles)
                 clock = _lap(report, "render", clock)
                 video.append(image)
+                preview.offer(k, image)
                 report.frames += 1
                 clock = _lap(report, "encode", clock)
                 bar.update(k + 1, f"t={report.simulated_time:.2f}s")
@@ -141,6 +153,7 @@ def run_scene(
     finally:
         signal.signal(signal.SIGTERM, previous)
         bar.finish()
+        report.preview = preview.save()
         wall = time.perf_counter() - wall0
         write_manifest(report, scene, system, stepping, wall, started, report.manifest)
     return report
@@ -189,6 +202,7 @@ def write_manifest(
         "status": report.status,
         "reason": report.reason,
         "video": report.video.name if report.video else None,
+        "preview": report.preview.name if report.preview else None,
         "frames": report.frames,
         "fps": scene.render.fps,
         "particles": n,

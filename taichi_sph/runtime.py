@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 import sys
@@ -99,7 +101,8 @@ def init(arch: str = "cpu", precision: str = "f32", *, quiet: bool = False, **ti
             )
         target = found or "cpu"
     fp = ti.f32 if precision == "f32" else ti.f64
-    ti.init(arch=getattr(ti, target), default_fp=fp, default_ip=ti.i32, **ti_kwargs)
+    with contextlib.redirect_stdout(io.StringIO()):  # ti.init prints the arch on stdout
+        ti.init(arch=getattr(ti, target), default_fp=fp, default_ip=ti.i32, **ti_kwargs)
     actual = _arch_name(ti.lang.impl.current_cfg().arch)
     fell_back = arch != "cpu" and actual == "cpu"
     if fell_back and not quiet:

@@ -57,3 +57,43 @@ class VideoWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+PREVIEW_COLUMNS = 3
+"""Thumbnails per row of a preview strip."""
+
+
+class PreviewStrip:
+    """A PNG of ``count`` thumbnails (shrunk ``shrink`` times) at evenly spaced frames.
+
+    :meth:`offer` takes every frame with its index and keeps only the chosen ones, shrunk;
+    :meth:`save` writes what it holds (also after an interrupted run).
+    """
+
+    def __init__(self, path: str | Path, total_frames: int, count: int = 6, shrink: int = 3):
+        self.path = Path(path)
+        self.shrink = int(shrink)
+        last = max(0, total_frames - 1)
+        self.wanted = sorted({round(k * last / max(1, count - 1)) for k in range(count)})
+        self.thumbs: list[np.ndarray] = []
+
+    def offer(self, index: int, frame: np.ndarray) -> None:
+        """Keep a thumbnail of ``frame`` if ``index`` is one of the chosen frames."""
+        if index in self.wanted:
+            s = self.shrink
+            h, w = (frame.shape[0] // s) * s, (frame.shape[1] // s) * s
+            small = frame[:h, :w].reshape(h // s, s, w // s, s, 3).mean(axis=(1, 3))
+            self.thumbs.append(small.astype(np.uint8))
+
+    def save(self) -> Path | None:
+        """Write the strip (rows of ``PREVIEW_COLUMNS``); None when no frame was kept."""
+        if not self.thumbs:
+            return None
+        blank = np.zeros_like(self.thumbs[0])
+        rows = []
+        for start in range(0, len(self.thumbs), PREVIEW_COLUMNS):
+            row = self.thumbs[start : start + PREVIEW_COLUMNS]
+            row += [blank] * (PREVIEW_COLUMNS - len(row))
+            rows.append(np.concatenate(row, axis=1))
+        imageio.imwrite(str(self.path), np.concatenate(rows, axis=0))
+        return self.path
