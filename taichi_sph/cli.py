@@ -115,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quiet:
             print(
                 f"wrote {report.video} ({report.frames} frames, {report.steps} steps, "
-                f"{report.timings['simulate'] + report.timings['render']:.1f} s)"
+                f"{report.simulated_time:.2f} s simulated in {report.wall_time:.1f} s)"
             )
         return EXIT_OK
     print(

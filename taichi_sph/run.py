@@ -43,6 +43,7 @@ class RunReport:
     frames: int = 0
     steps: int = 0
     simulated_time: float = 0.0
+    wall_time: float = 0.0
     timings: dict = field(
         default_factory=lambda: {"setup": 0.0, "simulate": 0.0, "render": 0.0, "encode": 0.0}
     )
@@ -154,8 +155,8 @@ def run_scene(
         signal.signal(signal.SIGTERM, previous)
         bar.finish()
         report.preview = preview.save()
-        wall = time.perf_counter() - wall0
-        write_manifest(report, scene, system, stepping, wall, started, report.manifest)
+        report.wall_time = time.perf_counter() - wall0
+        write_manifest(report, scene, system, stepping, started, report.manifest)
     return report
 
 
@@ -189,7 +190,6 @@ def write_manifest(
     scene: SceneConfig,
     system: ParticleSystem,
     stepping: Stepping,
-    wall: float,
     started,
     path: Path,
 ) -> None:
@@ -209,7 +209,7 @@ def write_manifest(
         "steps": report.steps,
         "dt": stepping.dt,
         "simulated_time": report.simulated_time,
-        "wall_time": wall,
+        "wall_time": report.wall_time,
         "timings": report.timings,
         "particle_steps_per_second": n * report.steps / sim_time if sim_time > 0 else None,
         "arch": rt.arch,
