@@ -9,6 +9,10 @@ import numpy as np
 
 Colour = tuple[float, float, float]
 
+NUMERICAL_VISCOSITY_DIVISOR = 8.0
+"""2D equivalence of Monaghan's artificial viscosity ``alpha`` and a kinematic viscosity:
+``nu = alpha h c / 8`` (Monaghan 2005, Rep. Prog. Phys. 68, 1703, sec. 4.4)."""
+
 
 def parse_colour(value: str | tuple[float, ...] | list[float]) -> Colour:
     """An RGB triple in [0, 1] from ``"#rrggbb"`` or a sequence of three numbers in [0, 1]."""
@@ -31,6 +35,9 @@ class LiquidGroup:
     ``bulk_modulus`` ``k`` in m^2/s^2 with pressure ``p = k (rho - rho_0)`` and sound speed
     ``c = sqrt(k)``, ``viscosity`` ``mu`` in kg/s (the 2D dynamic viscosity).
 
+    ``numerical_viscosity`` ``alpha`` (dimensionless) adds ``alpha rho_0 c h / 8`` to ``mu``:
+    the viscosity that damps the method's acoustic noise, scaled with the resolution.
+
     ``particle_mass=None`` lets :class:`~taichi_sph.ParticleSystem` choose the mass that makes
     the initial particles' density equal ``reference_density`` in the least-squares sense.
     """
@@ -41,6 +48,7 @@ class LiquidGroup:
     viscosity: float
     particle_mass: float | None = None
     colour: Colour | str = "#2f7fd8"
+    numerical_viscosity: float = 0.0
     rgb: Colour = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -50,6 +58,7 @@ class LiquidGroup:
             ("reference_density", self.reference_density, False),
             ("bulk_modulus", self.bulk_modulus, False),
             ("viscosity", self.viscosity, True),
+            ("numerical_viscosity", self.numerical_viscosity, True),
         )
         for key, value, zero_ok in checks:
             if not math.isfinite(value) or value < 0 or (value == 0 and not zero_ok):
@@ -65,6 +74,17 @@ class LiquidGroup:
     def sound_speed(self) -> float:
         """``c = sqrt(k)`` in m/s, from ``p = k (rho - rho_0)``."""
         return math.sqrt(self.bulk_modulus)
+
+    def effective_viscosity(self, smoothing_length: float) -> float:
+        """``mu + alpha rho_0 c h / 8`` (kg/s): what the viscous term uses at this ``h``."""
+        numerical = (
+            self.numerical_viscosity
+            * self.reference_density
+            * self.sound_speed
+            * smoothing_length
+            / NUMERICAL_VISCOSITY_DIVISOR
+        )
+        return self.viscosity + numerical
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,9 @@ VISCOSITY_FACTOR = 40.0
 
 
 @ti.func
-def density_term(state: ti.template(), model: ti.template(), i, j, x_ij, r2, acc: ti.template()):
+def density_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
     """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``."""
     acc += model.mass[state.group[j]] * w_poly6(r2, model.h[None])
 
@@ -44,9 +46,12 @@ def pressure(model: ti.template(), g, rho):
 
 
 @ti.func
-def force_term(state: ti.template(), model: ti.template(), i, j, x_ij, r2, acc: ti.template()):
-    """The method's ``f_ij`` (force per unit area): pressure plus viscosity; zero for ``j = i``."""
-    if j != i:
+def force_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
+    """The method's ``f_ij`` (force per unit area): pressure plus viscosity; zero for ``j = i``
+    itself (but not for its mirror image, whose ``x_ij`` is not zero)."""
+    if j != i or flip.min() < 0:
         h = model.h[None]
         r = ti.sqrt(r2)
         one_minus_q = 1.0 - r / h
@@ -58,7 +63,7 @@ def force_term(state: ti.template(), model: ti.template(), i, j, x_ij, r2, acc: 
         push = ti.zero(x_ij)
         if r > 0:
             push = PRESSURE_FACTOR * p_sum * one_minus_q * h / r * x_ij
-        v_ij = state.v[i] - state.v[j]
+        v_ij = state.v[i] - flip * state.v[j]
         scale = model.mass[gj] / (math.pi * h**4 * rho_j) * one_minus_q
         acc += scale * (push - VISCOSITY_FACTOR * mu_ij * v_ij)
 

@@ -159,42 +159,47 @@ def _visit_run(
     h2,
     begin,
     end,
+    flip,
+    offset,
+    ghost: ti.template(),
     task: ti.template(),
     acc: ti.template(),
 ):
     for j in range(begin, end):
-        x_ij = xi - state.x[j]
+        xj = state.x[j]
+        if ti.static(ghost):
+            xj = flip * xj + offset  # the mirror image of particle j
+        x_ij = xi - xj
         r2 = x_ij.dot(x_ij)
         if r2 < h2:
-            task(state, model, i, j, x_ij, r2, acc)
+            task(state, model, i, j, x_ij, r2, flip, acc)
 
 
 @ti.func
-def for_each_neighbour(
+def _visit_around(
     grid: ti.template(),
     state: ti.template(),
     model: ti.template(),
     i,
+    xi,
+    query,
+    h2,
+    flip,
+    offset,
+    ghost: ti.template(),
     task: ti.template(),
     acc: ti.template(),
 ):
-    """Call ``task(state, model, i, j, x_ij, r2, acc)`` for every particle ``j`` (``i`` itself
-    included) with ``r2 = |x_i - x_j|^2 < h^2``, ``h = model.h``; the hash must have been
-    rebuilt on ``state.x``.
-
-    The one neighbour visitor: every per-pair physics term is a ``@ti.func`` handed to it, and
-    ``acc`` (a local scalar or vector, passed by reference) accumulates its result.
-    """
-    xi = state.x[i]
-    h = model.h[None]
-    h2 = h * h
-    c = grid.cell_of(xi)
+    """Visit the particles ``j`` stored in the 3 x 3 cells round ``query``."""
+    c = grid.cell_of(query)
     if ti.static(grid.dense):
         for dy in ti.static(range(-1, 2)):
             first = grid.bucket_of(c + ti.Vector([-1, dy]))
             last = first + 2
             end = grid.start[last] + grid.count[last]
-            _visit_run(state, model, i, xi, h2, grid.start[first], end, task, acc)
+            _visit_run(
+                state, model, i, xi, h2, grid.start[first], end, flip, offset, ghost, task, acc
+            )
     else:
         seen = ti.Vector([-1] * 9, ti.i32)
         for s in ti.static(range(9)):
@@ -206,7 +211,91 @@ def for_each_neighbour(
             seen[s] = b
             if fresh:
                 first = grid.start[b]
-                _visit_run(state, model, i, xi, h2, first, first + grid.count[b], task, acc)
+                _visit_run(
+                    state,
+                    model,
+                    i,
+                    xi,
+                    h2,
+                    first,
+                    first + grid.count[b],
+                    flip,
+                    offset,
+                    ghost,
+                    task,
+                    acc,
+                )
 
 
-__all__ = ["DIM", "SpatialHash", "for_each_neighbour"]
+@ti.func
+def for_each_ghost(
+    grid: ti.template(),
+    state: ti.template(),
+    model: ti.template(),
+    i,
+    task: ti.template(),
+    acc: ti.template(),
+):
+    """Visit the mirror images of particles across the box walls that lie within ``h`` of
+    ``x_i``: across the one or two walls nearer than ``h``, and across both at a corner.
+
+    The image of ``x_j`` across the walls ``F`` is ``flip * x_j + offset`` with ``flip = -1``
+    on mirrored axes (``+1`` elsewhere) and ``offset = 2 b`` there; ``task`` gets ``flip`` to
+    mirror ``v_j`` the same way (free slip: the normal component reversed).
+    """
+    xi = state.x[i]
+    h = model.h[None]
+    lo = model.lower[None]
+    hi = model.upper[None]
+    wall = ti.Vector.zero(float, DIM)
+    near = ti.Vector.zero(ti.i32, DIM)
+    for a in ti.static(range(DIM)):
+        if xi[a] - lo[a] < h:
+            near[a] = 1
+            wall[a] = lo[a]
+        elif hi[a] - xi[a] < h:
+            near[a] = 1
+            wall[a] = hi[a]
+    for image in ti.static(range(1, 2**DIM)):
+        use = True
+        flip = ti.Vector.one(float, DIM)
+        offset = ti.Vector.zero(float, DIM)
+        for a in ti.static(range(DIM)):
+            if ti.static(image >> a & 1):
+                if near[a] == 0:
+                    use = False
+                flip[a] = -1.0
+                offset[a] = 2.0 * wall[a]
+        if use:
+            query = flip * xi + offset
+            _visit_around(grid, state, model, i, xi, query, h * h, flip, offset, True, task, acc)
+
+
+@ti.func
+def for_each_neighbour(
+    grid: ti.template(),
+    state: ti.template(),
+    model: ti.template(),
+    i,
+    task: ti.template(),
+    acc: ti.template(),
+):
+    """Call ``task(state, model, i, j, x_ij, r2, flip, acc)`` for every particle ``j``
+    (``i`` itself included) with ``r2 = |x_ij|^2 < h^2``, ``h = model.h``, and, when the model
+    mirrors the walls, for every ghost image of a particle (``x_ij`` then points from the
+    image, and ``flip`` mirrors ``v_j``; it is all ones for real neighbours). The hash must
+    have been rebuilt on ``state.x``.
+
+    The one neighbour visitor: every per-pair physics term is a ``@ti.func`` handed to it, and
+    ``acc`` (a local scalar or vector, passed by reference) accumulates its result.
+    """
+    xi = state.x[i]
+    h = model.h[None]
+    ones = ti.Vector.one(float, DIM)
+    zeros = ti.Vector.zero(float, DIM)
+    _visit_around(grid, state, model, i, xi, xi, h * h, ones, zeros, False, task, acc)
+    if ti.static(model.mirror_walls):
+        for_each_ghost(grid, state, model, i, task, acc)
+
+
+__all__ = ["SpatialHash", "for_each_ghost", "for_each_neighbour"]

@@ -78,32 +78,40 @@ def permute(state: ti.template(), order: ti.template(), n: ti.i32):
 class Model:
     """Static parameters that kernels read: one entry per :class:`~taichi_sph.LiquidGroup`
     (``mass`` in kg, ``rho0`` reference density in kg/m^2, ``k`` bulk modulus in m^2/s^2,
-    ``mu`` viscosity in kg/s), and the smoothing length ``h`` (m) and ``gravity`` (m/s^2).
+    ``mu`` viscosity in kg/s), the smoothing length ``h`` (m), ``gravity`` (m/s^2) and the
+    box walls ``lower``, ``upper`` (m). ``mirror_walls`` (fixed at construction, compiled in)
+    makes the box walls act on the fluid through mirrored ghost particles.
     """
 
-    def __init__(self, n_groups: int):
+    def __init__(self, n_groups: int, mirror_walls: bool = False):
         self.n_groups = int(n_groups)
+        self.mirror_walls = bool(mirror_walls)
         self.mass = ti.field(float)
         self.rho0 = ti.field(float)
         self.k = ti.field(float)
         self.mu = ti.field(float)
         self.h = ti.field(float)
         self.gravity = ti.Vector.field(DIM, float)
+        self.lower = ti.Vector.field(DIM, float)
+        self.upper = ti.Vector.field(DIM, float)
         builder = ti.FieldsBuilder()
         builder.dense(ti.i, self.n_groups).place(self.mass, self.rho0, self.k, self.mu)
-        builder.place(self.h, self.gravity)
+        builder.place(self.h, self.gravity, self.lower, self.upper)
         self._tree = builder.finalize()
 
     def destroy(self) -> None:
         """Free the parameter fields."""
         self._tree.destroy()
 
-    def load(self, *, mass, rho0, k, mu, h: float, gravity) -> None:
-        """Set every parameter: four arrays of shape (n_groups,), ``h`` and ``gravity`` (2,)."""
+    def load(self, *, mass, rho0, k, mu, h: float, gravity, lower, upper) -> None:
+        """Set every parameter: four arrays of shape (n_groups,), ``h``, and the vectors (2,)
+        ``gravity``, ``lower`` and ``upper``."""
         for fld, values in ((self.mass, mass), (self.rho0, rho0), (self.k, k), (self.mu, mu)):
             fld.from_numpy(np.asarray(values, dtype=np.float64).astype(_np_real()))
         self.h[None] = float(h)
         self.gravity[None] = [float(g) for g in gravity]
+        self.lower[None] = [float(c) for c in lower]
+        self.upper[None] = [float(c) for c in upper]
 
 
 def _np_real() -> type:

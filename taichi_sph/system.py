@@ -16,12 +16,18 @@ from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
 from .timestep import StepLimit, stable_step
 
+WALL_MODELS = ("reflect", "mirror")
+"""Box-wall models: damped reflection only, or reflection plus mirrored ghost particles."""
+
 
 class ParticleSystem:
     """Liquid groups in a rectangular tank, stepped by the method description's four phases.
 
     ``domain=((x0, y0), (x1, y1))`` is the box (m) whose walls reflect particles with
-    ``wall_restitution`` ``d`` (the fraction of velocity kept at a bounce). ``smoothing_length``
+    ``wall_restitution`` ``d`` (the fraction of velocity kept at a bounce). With
+    ``wall_model="mirror"`` the walls also act on the fluid through mirrored ghost particles
+    (full support and free slip, see :func:`~taichi_sph.spatial_hash.for_each_ghost`); the
+    reflection stays as the safety net that keeps every particle inside. ``smoothing_length``
     is the interaction radius ``h`` (m); ``gravity`` is ``g`` (m/s^2).
 
     Particle arrays returned by :meth:`positions` and friends are always in the order the
@@ -36,6 +42,7 @@ class ParticleSystem:
         groups: Sequence[LiquidGroup],
         gravity: Sequence[float] = (0.0, -9.81),
         wall_restitution: float = 0.75,
+        wall_model: str = "reflect",
     ):
         (x0, y0), (x1, y1) = domain
         self.lower = np.array([x0, y0], dtype=np.float64)
@@ -55,6 +62,9 @@ class ParticleSystem:
         if not 0.0 <= d <= 1.0:
             raise ValueError(f"wall_restitution must lie in [0, 1], got {wall_restitution!r}")
         self.wall_restitution = d
+        if wall_model not in WALL_MODELS:
+            raise ValueError(f"wall_model must be one of {WALL_MODELS}, got {wall_model!r}")
+        self.wall_model = wall_model
         self.groups = list(groups)
         if not self.groups:
             raise ValueError("a ParticleSystem needs at least one LiquidGroup")
@@ -155,7 +165,7 @@ class ParticleSystem:
         real = np.float64 if self._runtime.precision == "f64" else np.float32
         cap = max(n, 1)
         self._state = ParticleState(cap)
-        self._model = Model(len(self.groups))
+        self._model = Model(len(self.groups), mirror_walls=self.wall_model == "mirror")
         self._hash = SpatialHash(cap, self.lower, self.upper, self.smoothing_length)
         pad = cap - n
         self._state.x.from_numpy(np.pad(x, ((0, pad), (0, 0))).astype(real))
@@ -172,9 +182,11 @@ class ParticleSystem:
             mass=masses,
             rho0=[gr.reference_density for gr in self.groups],
             k=[gr.bulk_modulus for gr in self.groups],
-            mu=[gr.viscosity for gr in self.groups],
+            mu=[gr.effective_viscosity(self.smoothing_length) for gr in self.groups],
             h=self.smoothing_length,
             gravity=self.gravity,
+            lower=self.lower,
+            upper=self.upper,
         )
 
     def _resolve_masses(self, group_of: np.ndarray) -> None:

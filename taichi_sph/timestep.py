@@ -1,8 +1,8 @@
 """The stable time step of the explicit scheme, from sound speed, viscosity and gravity.
 
 ``dt <= min(C_CFL h / c, C_VISC h^2 / nu, C_FORCE sqrt(h / |g|))`` with ``c = sqrt(k)``
-the largest sound speed and ``nu = mu / rho_0`` the largest kinematic viscosity among the
-groups (Monaghan 1992; Morris, Fox & Zhu 1997, the usual weakly compressible SPH limits).
+the largest sound speed and ``nu = mu_eff / rho_0`` the largest kinematic viscosity among the
+groups (``mu_eff`` includes the numerical viscosity) (Monaghan 1992; Morris, Fox & Zhu 1997, the usual weakly compressible SPH limits).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def stable_step(
     """The :class:`StepLimit` for smoothing length ``h`` (m), the groups and gravity (m/s^2)."""
     h = float(smoothing_length)
     c = max(g.sound_speed for g in groups)
-    nu = max(g.viscosity / g.reference_density for g in groups)
+    nu = max(g.effective_viscosity(h) / g.reference_density for g in groups)
     g_abs = math.hypot(*gravity)
     acoustic = CFL_NUMBER * h / c
     viscous = VISCOUS_NUMBER * h * h / nu if nu > 0 else math.inf

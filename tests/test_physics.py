@@ -138,3 +138,50 @@ def test_coincident_particles_stay_finite(ti_f32):
     assert np.isfinite(system.accelerations()).all()
     rho = system.densities()
     assert rho[0] == pytest.approx(rho[1])
+
+
+def test_mirror_walls_match_explicit_ghost_particles(precision):
+    """Wall images seen through the visitor equal a numpy sum over explicit image particles."""
+    from oracle import acceleration_with_ghosts, density_with_ghosts
+
+    rng = np.random.default_rng(9)
+    group = two_groups()[0]
+    lower, upper = (0.0, 0.0), (0.6, 0.4)
+    x = rng.uniform(0.0, 1.0, size=(1000, 2)) * np.array(upper)
+    x[:30, 0] = 0.0  # on the wall itself
+    x[30:60, 1] = rng.uniform(0.0, 0.2 * H, 30)  # hugging the floor
+    x[60:70] = rng.uniform(0.0, 0.5 * H, (10, 2))  # in the corner
+    v = rng.normal(0.0, 1.0, size=x.shape)
+    system = ParticleSystem(
+        domain=(lower, upper),
+        smoothing_length=H,
+        gravity=(0.0, -9.81),
+        groups=[group],
+        wall_model="mirror",
+    )
+    system.add_particles(group, x, v)
+    real = np.float32 if precision == "f32" else np.float64
+    x = x.astype(real).astype(np.float64)
+    v = v.astype(real).astype(np.float64)
+    mass = np.full(len(x), group.particle_mass)
+    system.compute_density()
+    rho = system.densities().astype(np.float64)
+    expected = density_with_ghosts(x, mass, H, lower, upper)
+    assert np.max(np.abs(rho - expected) / expected) <= TOLERANCE[precision]
+    system.compute_acceleration()
+    ones = np.ones(len(x))
+    expected_a, scale = acceleration_with_ghosts(
+        x,
+        v,
+        rho,
+        mass,
+        1000.0 * ones,
+        900.0 * ones,
+        2.0 * ones,
+        H,
+        np.array([0.0, -9.81]),
+        lower,
+        upper,
+    )
+    error = np.linalg.norm(system.accelerations() - expected_a, axis=1) / scale
+    assert np.max(error) <= TOLERANCE[precision]

@@ -12,7 +12,9 @@ MAX_LISTED = 512
 
 
 @ti.func
-def _list_term(state: ti.template(), model: ti.template(), i, j, x_ij, r2, acc: ti.template()):
+def _list_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
     if acc < MAX_LISTED:
         _listed[i, acc] = state.pid[j]
     acc += 1
