@@ -2,7 +2,8 @@
 
 ``dt <= min(C_CFL h / c, C_VISC h^2 / nu, C_FORCE sqrt(h / |g|))`` with ``c = sqrt(k)``
 the largest sound speed and ``nu = mu_eff / rho_0`` the largest kinematic viscosity among the
-groups (``mu_eff`` includes the numerical viscosity) (Monaghan 1992; Morris, Fox & Zhu 1997, the usual weakly compressible SPH limits).
+groups (``mu_eff`` includes the numerical viscosity): the usual weakly compressible SPH limits
+(Monaghan 1992; Morris, Fox & Zhu 1997).
 """
 
 from __future__ import annotations
