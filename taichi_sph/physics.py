@@ -63,7 +63,11 @@ def force_term(
         push = ti.zero(x_ij)
         if r > 0:
             push = PRESSURE_FACTOR * p_sum * one_minus_q * h / r * x_ij
-        v_ij = state.v[i] - flip * state.v[j]
+        v_j = flip * state.v[j]
+        if ti.static(model.no_slip):
+            if flip.min() < 0:
+                v_j = -state.v[j]
+        v_ij = state.v[i] - v_j
         scale = model.mass[gj] / (math.pi * h**4 * rho_j) * one_minus_q
         acc += scale * (push - VISCOSITY_FACTOR * mu_ij * v_ij)
 

@@ -83,9 +83,10 @@ class Model:
     makes the box walls act on the fluid through mirrored ghost particles.
     """
 
-    def __init__(self, n_groups: int, mirror_walls: bool = False):
+    def __init__(self, n_groups: int, mirror_walls: bool = False, no_slip: bool = False):
         self.n_groups = int(n_groups)
         self.mirror_walls = bool(mirror_walls)
+        self.no_slip = bool(no_slip)
         self.mass = ti.field(float)
         self.rho0 = ti.field(float)
         self.k = ti.field(float)

@@ -16,7 +16,7 @@ from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
 from .timestep import StepLimit, stable_step
 
-WALL_MODELS = ("reflect", "mirror")
+WALL_MODELS = ("reflect", "mirror", "mirror_no_slip")
 """Box-wall models: damped reflection only, or reflection plus mirrored ghost particles."""
 
 
@@ -165,7 +165,11 @@ class ParticleSystem:
         real = np.float64 if self._runtime.precision == "f64" else np.float32
         cap = max(n, 1)
         self._state = ParticleState(cap)
-        self._model = Model(len(self.groups), mirror_walls=self.wall_model == "mirror")
+        self._model = Model(
+            len(self.groups),
+            mirror_walls=self.wall_model.startswith("mirror"),
+            no_slip=self.wall_model == "mirror_no_slip",
+        )
         self._hash = SpatialHash(cap, self.lower, self.upper, self.smoothing_length)
         pad = cap - n
         self._state.x.from_numpy(np.pad(x, ((0, pad), (0, 0))).astype(real))
