@@ -17,6 +17,7 @@ Run a 2D SPH scene headless and write an MP4 of it, with the resolved configurat
 commands:
   python -m taichi_sph SCENE [options]   run a built-in scene (by name) or a scene TOML file
   python -m taichi_sph list              list the built-in scenes
+  python -m taichi_sph validate [CASE]   compare with experiment and analytic solutions
 """
 
 
@@ -82,6 +83,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "list" or "--list" in argv:
         return list_scenes()
+    if argv and argv[0] == "validate":
+        from .validation.command import main as validate
+
+        return validate(argv[1:])
     args = _parser().parse_args(argv)
     from .config_io import load_scene
     from .errors import ConfigError

@@ -65,13 +65,16 @@ class SimulationConfig:
         ),
     )
     seed: int = 0  # seed of the random jitter
+    wall_model: Literal["reflect", "mirror", "mirror_no_slip"] = "reflect"
+    # reflect: the method's damped reflection only; mirror: plus mirrored ghost particles with
+    # free slip; mirror_no_slip: ghosts whose velocity is reversed (a no-slip wall)
 
 
 @dataclass(frozen=True)
 class ShapeConfig:
     """A region filled with a square lattice of particles: a box or a disc."""
 
-    kind: Literal["box", "disc"] = "box"
+    kind: Literal["box", "disc", "column"] = "box"  # column: the [column] table's box
     lower: Vec2 | None = None  # m, box lower-left corner
     upper: Vec2 | None = None  # m, box upper-right corner
     centre: Vec2 | None = None  # m, disc centre
@@ -87,6 +90,9 @@ class LiquidConfig:
     reference_density: float = field(default=1000.0, metadata=_positive("rho_0 (kg/m^2)"))
     bulk_modulus: float = field(default=2000.0, metadata=_positive("k (m^2/s^2), c = sqrt(k)"))
     viscosity: float = field(default=20.0, metadata=_non_negative("mu (kg/s)"))
+    numerical_viscosity: float = field(
+        default=0.0, metadata=_non_negative("alpha: adds alpha rho_0 c h / 8 to mu")
+    )
     particle_mass: float | None = field(
         default=None, metadata=_positive("kg; absent: least-squares fit to rho_0")
     )
@@ -122,6 +128,14 @@ class RenderConfig:
 
 
 @dataclass(frozen=True)
+class ColumnConfig:
+    """A liquid column standing in the tank's lower-left corner (shapes of kind "column")."""
+
+    width: float = field(default=0.1, metadata=_positive("column width a (m)"))
+    aspect: float = field(default=2.0, metadata=_positive("height / width, n^2"))
+
+
+@dataclass(frozen=True)
 class SceneConfig:
     """A whole scene: the tank, the numerics, the liquids and how to draw them."""
 
@@ -129,6 +143,7 @@ class SceneConfig:
     domain: DomainConfig = DomainConfig()
     simulation: SimulationConfig = field(default=None)  # required table
     liquids: tuple[LiquidConfig, ...] = ()
+    column: ColumnConfig = ColumnConfig()
     render: RenderConfig = RenderConfig()
     name: str = ""  # set from the file name
 

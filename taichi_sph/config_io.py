@@ -280,7 +280,7 @@ def check_scene(scene: SceneConfig, label: str) -> None:
         if not liquid.shapes:
             raise ConfigError(label, f"{prefix}.shapes", "at least one shape is required")
         for s, shape in enumerate(liquid.shapes):
-            _check_shape(shape, lo, hi, label, f"{prefix}.shapes.{s}")
+            _check_shape(column_box(shape, scene), lo, hi, label, f"{prefix}.shapes.{s}")
     for key in ("background", "wall_colour"):
         try:
             parse_colour(getattr(scene.render, key))
@@ -294,6 +294,7 @@ def check_scene(scene: SceneConfig, label: str) -> None:
             reference_density=liq.reference_density,
             bulk_modulus=liq.bulk_modulus,
             viscosity=liq.viscosity,
+            numerical_viscosity=liq.numerical_viscosity,
         )
         for liq in scene.liquids
     ]
@@ -305,6 +306,16 @@ def check_scene(scene: SceneConfig, label: str) -> None:
         raise ConfigError(
             label, "simulation.dt", f"exceeds the frame interval {frame:.4g} s", sim.dt
         )
+
+
+def column_box(shape, scene: SceneConfig):
+    """A shape of kind "column" as the box it stands for; other shapes unchanged."""
+    if shape.kind != "column":
+        return shape
+    (x0, y0), col = scene.domain.lower, scene.column
+    return dataclasses.replace(
+        shape, kind="box", lower=(x0, y0), upper=(x0 + col.width, y0 + col.width * col.aspect)
+    )
 
 
 def _check_shape(shape, lo, hi, label: str, key: str) -> None:

@@ -2,6 +2,7 @@
 
 import taichi as ti
 
+from .spatial_hash import for_each_neighbour
 from .state import DIM
 
 
@@ -54,3 +55,22 @@ def potential_energy(state: ti.template(), model: ti.template(), n: ti.i32) -> f
     for i in range(n):
         total -= model.mass[state.group[i]] * model.gravity[None].dot(state.x[i])
     return total
+
+
+@ti.func
+def _count_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
+    if j != i and flip.min() > 0:
+        acc += 1
+
+
+@ti.kernel
+def count_neighbours(
+    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32, out: ti.template()
+):
+    """``out[k]``: real particles other than ``k`` within ``h`` of slot ``k`` (no wall images)."""
+    for i in range(n):
+        c = 0
+        for_each_neighbour(grid, state, model, i, _count_term, c)
+        out[i] = c

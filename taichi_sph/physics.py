@@ -22,7 +22,7 @@ import math
 import taichi as ti
 
 from .smoothing import w_poly6
-from .spatial_hash import for_each_neighbour
+from .spatial_hash import for_each_ghost, for_each_neighbour
 from .state import DIM
 
 PRESSURE_FACTOR = 15.0
@@ -63,10 +63,10 @@ def force_term(
         push = ti.zero(x_ij)
         if r > 0:
             push = PRESSURE_FACTOR * p_sum * one_minus_q * h / r * x_ij
-        v_j = flip * state.v[j]
-        if ti.static(model.no_slip):
+        v_j = flip * state.v[j]  # a real neighbour, or an image with free slip
+        if ti.static(model.no_slip):  # noqa: SIM102 (the outer condition is compile-time)
             if flip.min() < 0:
-                v_j = -state.v[j]
+                v_j = -state.v[j]  # no slip: the image moves against its original
         v_ij = state.v[i] - v_j
         scale = model.mass[gj] / (math.pi * h**4 * rho_j) * one_minus_q
         acc += scale * (push - VISCOSITY_FACTOR * mu_ij * v_ij)
@@ -90,3 +90,25 @@ def compute_acceleration(
         f = ti.Vector.zero(float, DIM)
         for_each_neighbour(grid, state, model, i, force_term, f)
         state.a[i] = f / state.rho[i] + model.gravity[None]
+
+
+@ti.func
+def floor_force_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
+    """``f_ij`` from the images mirrored across the floor (below ``x_i``) alone."""
+    if flip[1] < 0 and x_ij[1] > 0:
+        force_term(state, model, i, j, x_ij, r2, flip, acc)
+
+
+@ti.kernel
+def floor_force(
+    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32
+) -> ti.types.vector(DIM, float):
+    """Force of the mirrored floor on the fluid, ``sum_i m_i / rho_i sum_ghosts f_ij`` (N/m)."""
+    total = ti.Vector.zero(float, DIM)
+    for i in range(n):
+        f = ti.Vector.zero(float, DIM)
+        for_each_ghost(grid, state, model, i, floor_force_term, f)
+        total += model.mass[state.group[i]] / state.rho[i] * f
+    return total

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import SceneConfig, ShapeConfig
+from .config_io import column_box
 from .liquid import LiquidGroup
 from .system import ParticleSystem
 
@@ -45,6 +46,7 @@ def liquid_groups(scene: SceneConfig) -> list[LiquidGroup]:
             viscosity=liq.viscosity,
             particle_mass=liq.particle_mass,
             colour=liq.colour,
+            numerical_viscosity=liq.numerical_viscosity,
         )
         for liq in scene.liquids
     ]
@@ -60,12 +62,13 @@ def build_system(scene: SceneConfig) -> ParticleSystem:
         gravity=sim.gravity,
         groups=groups,
         wall_restitution=sim.wall_restitution,
+        wall_model=sim.wall_model,
     )
     rng = np.random.default_rng(sim.seed)
     lo, hi = np.array(scene.domain.lower), np.array(scene.domain.upper)
     for group, liquid in zip(groups, scene.liquids, strict=True):
         for shape in liquid.shapes:
-            x = lattice(shape, sim.particle_spacing)
+            x = lattice(column_box(shape, scene), sim.particle_spacing)
             if sim.jitter > 0:
                 x = x + rng.uniform(-sim.jitter, sim.jitter, x.shape) * sim.particle_spacing
                 x = np.clip(x, lo, hi)

@@ -18,7 +18,8 @@ class ParticleState:
 
     ``x``, ``v``, ``a``: position (m), velocity (m/s), acceleration (m/s^2), vectors of ``DIM``.
     ``rho``: density (kg/m^2). ``group``: index into the :class:`GroupTable` (i32).
-    ``pid``: stable particle id (i32). The ``*_buf`` twins are scratch space for reordering.
+    ``pid``: stable particle id (i32). The ``*_buf`` twins are scratch space for reordering;
+    ``scratch_i32`` holds per-particle integer results of diagnostics (neighbour counts).
     """
 
     def __init__(self, capacity: int):
@@ -35,12 +36,19 @@ class ParticleState:
         self.rho_buf = ti.field(float)
         self.group_buf = ti.field(ti.i32)
         self.pid_buf = ti.field(ti.i32)
+        self.scratch_i32 = ti.field(ti.i32)
         builder = ti.FieldsBuilder()
         builder.dense(ti.i, self.capacity).place(
             self.x, self.v, self.a, self.rho, self.group, self.pid
         )
         builder.dense(ti.i, self.capacity).place(
-            self.x_buf, self.v_buf, self.a_buf, self.rho_buf, self.group_buf, self.pid_buf
+            self.x_buf,
+            self.v_buf,
+            self.a_buf,
+            self.rho_buf,
+            self.group_buf,
+            self.pid_buf,
+            self.scratch_i32,
         )
         self._tree = builder.finalize()
 
@@ -51,7 +59,7 @@ class ParticleState:
     def bytes_per_particle(self) -> int:
         """Memory of all per-particle fields, in bytes per particle of capacity."""
         real = np.dtype(_np_real()).itemsize
-        return 2 * (3 * DIM * real + real + 4 + 4)
+        return 2 * (3 * DIM * real + real + 4 + 4) + 4
 
 
 @ti.kernel

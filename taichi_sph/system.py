@@ -11,7 +11,7 @@ from . import diagnostics, runtime
 from .boundaries import collide_walls
 from .integrate import drift, kick
 from .liquid import Liquid, LiquidGroup
-from .physics import compute_acceleration, compute_density
+from .physics import compute_acceleration, compute_density, floor_force
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
 from .timestep import StepLimit, stable_step
@@ -300,29 +300,29 @@ class ParticleSystem:
         out[self._state.pid.to_numpy()[: self._n]] = values
         return out
 
-    def _read(self, fld) -> np.ndarray:
+    def _read(self, name: str) -> np.ndarray:
         self._ensure_ready()
-        return self._by_id(fld.to_numpy()[: self._n])
+        return self._by_id(getattr(self._state, name).to_numpy()[: self._n])
 
     def positions(self) -> np.ndarray:
         """Positions (N, 2) in m, by stable id."""
-        return self._read(self._state.x)
+        return self._read("x")
 
     def velocities(self) -> np.ndarray:
         """Velocities (N, 2) in m/s, by stable id."""
-        return self._read(self._state.v)
+        return self._read("v")
 
     def accelerations(self) -> np.ndarray:
         """Accelerations (N, 2) in m/s^2 from the last :meth:`compute_acceleration`, by id."""
-        return self._read(self._state.a)
+        return self._read("a")
 
     def densities(self) -> np.ndarray:
         """Densities (N,) in kg/m^2 from the last :meth:`compute_density`, by stable id."""
-        return self._read(self._state.rho)
+        return self._read("rho")
 
     def group_ids(self) -> np.ndarray:
         """Group index of every particle (N,), by stable id."""
-        return self._read(self._state.group)
+        return self._read("group")
 
     def liquid(self, pid: int) -> Liquid:
         """Particle ``pid`` as the method's :class:`~taichi_sph.Liquid` record."""
@@ -359,6 +359,22 @@ class ParticleSystem:
         """Gravitational potential energy ``-sum m g.x`` (J per unit depth)."""
         self._ensure_ready()
         return float(diagnostics.potential_energy(self._state, self._model, self._n))
+
+    def neighbour_counts(self) -> np.ndarray:
+        """Real neighbours within ``h`` (the particle and wall images not counted), (N,) by id."""
+        self._rebuild_hash()
+        if self._n:
+            out = self._state.scratch_i32
+            diagnostics.count_neighbours(self._state, self._model, self._hash, self._n, out)
+        return self._by_id(self._state.scratch_i32.to_numpy()[: self._n])
+
+    def floor_force(self) -> np.ndarray:
+        """Force (2,) in N/m that the mirrored floor exerts on the fluid at the current state
+        (zero without mirror walls; densities must be current)."""
+        self._rebuild_hash()
+        if not (self._n and self._model.mirror_walls):
+            return np.zeros(DIM)
+        return np.asarray(floor_force(self._state, self._model, self._hash, self._n), np.float64)
 
     def total_mass(self) -> float:
         """Sum of particle masses (kg per unit depth)."""

@@ -1,0 +1,1 @@
+"""Validation against a laboratory experiment and analytic solutions (``validate`` command)."""

@@ -1,0 +1,49 @@
+"""Reference data: the surge front of Martin & Moyce (1952) and Ritter's bound.
+
+Martin, J.C. & Moyce, W.J. (1952), Part IV. An experimental study of the collapse of liquid
+columns on a rigid horizontal plane. Phil. Trans. R. Soc. Lond. A 244 (882), 312-324,
+doi:10.1098/rsta.1952.0006. Column of base width ``a`` and height ``n^2 a`` with ``n^2 = 2``
+(``a = 2.25 in = 0.05715 m``) against the back wall. ``Z = z / a`` with ``z`` the distance of
+the surge front from the back wall (``Z = 1`` at ``t = 0``), against ``T = n t sqrt(g / a)``
+(``= t sqrt(2 g / a)`` for ``n^2 = 2``). The ``Z`` values are the paper's measuring stations
+(multiples of 1/9) and ``T`` the measured times, as transcribed from its tables in public
+code; two independent public transcriptions agree within 0.02 in ``T``.
+
+Ritter (1892), inviscid shallow-water dam break: ``Z = 1 + 2 T``, a strict upper bound.
+"""
+
+import numpy as np
+
+MARTIN_MOYCE_ASPECT = 2.0
+"""``n^2`` of the experiment below."""
+
+MARTIN_MOYCE_N2 = np.array(
+    [
+        (0.41, 1.11),
+        (0.84, 1.22),
+        (1.19, 1.44),
+        (1.43, 1.67),
+        (1.63, 1.89),
+        (1.83, 2.11),
+        (1.98, 2.33),
+        (2.20, 2.56),
+        (2.32, 2.78),
+        (2.51, 3.00),
+        (2.65, 3.22),
+        (2.83, 3.44),
+        (2.98, 3.67),
+        (3.11, 3.89),
+        (3.33, 4.11),
+    ]
+)
+"""Columns ``T``, ``Z`` of the surge front for ``n^2 = 2``."""
+
+
+def ritter_front(T: np.ndarray) -> np.ndarray:
+    """Ritter's front ``Z = 1 + 2 T``."""
+    return 1.0 + 2.0 * np.asarray(T, dtype=np.float64)
+
+
+def normalised_time(t, width: float, aspect: float, gravity: float) -> np.ndarray:
+    """``T = n t sqrt(g / a)`` with ``n = sqrt(aspect)``."""
+    return np.sqrt(aspect) * np.asarray(t, dtype=np.float64) * np.sqrt(gravity / width)
