@@ -20,7 +20,7 @@ class Check:
     @property
     def passed(self) -> bool:
         """Whether the figure meets its tolerance."""
-        return self.value >= self.limit if self.at_least else self.value <= self.limit
+        return bool(self.value >= self.limit if self.at_least else self.value <= self.limit)
 
     def as_dict(self) -> dict:
         """JSON-ready form."""

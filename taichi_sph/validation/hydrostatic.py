@@ -1,5 +1,6 @@
 """A tank of water at rest: floor force, hydrostatic pressure, residual motion, level surface."""
 
+import dataclasses
 import time
 
 import numpy as np
@@ -94,7 +95,22 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
     }
 
 
-def run_case(scene: SceneConfig, resolutions: list[int]) -> dict:
-    """The settled tank at the finest of ``resolutions``."""
+def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = True) -> dict:
+    """The settled tank at the finest of ``resolutions`` with the scene's wall model; the
+    other wall models are reported for information."""
+    from .martin_moyce import WALL_MODELS
+
     result = simulate(scene, max(resolutions))
-    return {"case": "hydrostatic", "runs": [result], "checks": result["checks"]}
+    checks = list(result["checks"])
+    others = []
+    for model in WALL_MODELS if compare_walls else ():
+        if model != scene.simulation.wall_model:
+            variant = dataclasses.replace(
+                scene, simulation=dataclasses.replace(scene.simulation, wall_model=model)
+            )
+            other = simulate(variant, max(resolutions))
+            others.append(other)
+            checks += [
+                {**c, "name": f"{c['name']} [{model}]", "enforced": False} for c in other["checks"]
+            ]
+    return {"case": "hydrostatic", "runs": [result], "wall_models": others, "checks": checks}

@@ -1,5 +1,6 @@
 """The Martin & Moyce (1952) dam break: surge front and residual height against experiment."""
 
+import dataclasses
 import time
 
 import numpy as np
@@ -77,7 +78,8 @@ def evaluate(run: dict) -> dict:
     rel = (np.interp(exp_T[sel], T, Z) - exp_Z[sel]) / exp_Z[sel]
     rms = float(np.sqrt(np.mean(rel**2))) if rel.size else float("inf")
     worst = float(np.max(np.abs(rel))) if rel.size else float("inf")
-    ritter_excess = float(np.max(Z - ritter_front(T)))
+    moving = T > 0  # Z = 1 at T = 0 by construction; the bound is strict afterwards
+    ritter_excess = float(np.max(Z[moving] - ritter_front(T[moving])))
     late = (SLOPE_RANGE[0] <= T) & (SLOPE_RANGE[1] >= T)
     exp_late = (exp_T >= SLOPE_RANGE[0]) & (exp_T <= SLOPE_RANGE[1])
     sim_slope = float(np.polyfit(T[late], Z[late], 1)[0]) if late.sum() > 1 else float("nan")
@@ -105,13 +107,28 @@ def evaluate(run: dict) -> dict:
     }
 
 
-def run_case(scene: SceneConfig, resolutions: list[int]) -> dict:
-    """All resolutions; tolerances are judged at the finest, convergence across them."""
+WALL_MODELS = ("reflect", "mirror", "mirror_no_slip")
+"""Wall models compared at the finest resolution (for information) besides the scene's own."""
+
+
+def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = True) -> dict:
+    """All resolutions with the scene's wall model: tolerances are judged at the finest,
+    convergence across them. The other wall models run at the finest resolution and are
+    reported for information."""
     runs = []
     for n in resolutions:
         run = simulate(scene, n)
         run.update(evaluate(run))
         runs.append(run)
+    others = []
+    for model in WALL_MODELS if compare_walls else ():
+        if model != scene.simulation.wall_model:
+            variant = dataclasses.replace(
+                scene, simulation=dataclasses.replace(scene.simulation, wall_model=model)
+            )
+            run = simulate(variant, max(resolutions))
+            run.update(evaluate(run))
+            others.append(run)
     finest = max(runs, key=lambda r: r["resolution"])
     checks = [Check(**{k: v for k, v in c.items() if k != "passed"}) for c in finest["checks"]]
     checks.append(
@@ -121,4 +138,14 @@ def run_case(scene: SceneConfig, resolutions: list[int]) -> dict:
         ordered = sorted(runs, key=lambda r: r["resolution"])
         growth = max(b["rms"] - a["rms"] for a, b in zip(ordered, ordered[1:], strict=False))
         checks.append(Check("front RMS growth with resolution", growth, 0.0))
-    return {"case": "martin_moyce", "runs": runs, "checks": [c.as_dict() for c in checks]}
+    for run in others:
+        for c in run["checks"][:3]:
+            checks.append(
+                Check(f"{c['name']} [{run['wall_model']}]", c["value"], c["limit"], enforced=False)
+            )
+    return {
+        "case": "martin_moyce",
+        "runs": runs,
+        "wall_models": others,
+        "checks": [c.as_dict() for c in checks],
+    }

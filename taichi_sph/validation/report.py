@@ -39,9 +39,17 @@ def write_json(results: list[dict], path: Path) -> None:
             return float(obj) if np.isfinite(obj) else None
         if isinstance(obj, np.integer):
             return int(obj)
+        if isinstance(obj, np.bool_):
+            return bool(obj)
         return obj
 
     path.write_text(json.dumps(plain({"cases": results}), indent=1) + "\n")
+
+
+def replot(report_json: Path, out_dir: Path) -> None:
+    """Plots again from a written report (no simulation)."""
+    for result in json.loads(report_json.read_text())["cases"]:
+        plot(result, out_dir / f"{result['case']}.png")
 
 
 def plot(result: dict, path: Path) -> None:
@@ -62,6 +70,10 @@ def plot(result: dict, path: Path) -> None:
             label = f"front, {run['resolution']} across a ({run['particles']} particles)"
             (line,) = ax.plot(run["T"], run["Z"], lw=1.5, label=label)
             ax.plot(run["T"], run["H"], ":", color=line.get_color(), lw=1.2)
+        for run in result.get("wall_models", []):
+            label = f"front, {run['resolution']} across a, walls: {run['wall_model']}"
+            (line,) = ax.plot(run["T"], run["Z"], lw=1.0, ls="-.", label=label)
+            ax.plot(run["T"], run["H"], ":", color=line.get_color(), lw=1.0)
         ax.set_xlabel("T = n t sqrt(g/a)")
         ax.set_ylabel("Z = front / a   (dotted: H = height / a)")
         aspect = result["runs"][0]["aspect"]

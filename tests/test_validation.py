@@ -1,0 +1,71 @@
+"""Validation at reduced resolution (tolerances from what the coarse runs honestly reach), and
+the measurements it relies on."""
+
+import json
+
+import numpy as np
+import pytest
+
+from taichi_sph.config_io import load_scene
+from taichi_sph.validation import hydrostatic, martin_moyce
+from taichi_sph.validation.measure import (
+    column_height,
+    pressure_profile,
+    surface_heights,
+    surge_front,
+)
+from taichi_sph.validation.reference import MARTIN_MOYCE_N2, normalised_time, ritter_front
+
+
+def test_front_ignores_lone_droplets_and_counts_half_a_spacing():
+    x = np.array([[0.00, 0.0], [0.01, 0.0], [0.02, 0.0], [0.50, 0.0], [0.03, 0.5]])
+    counts = np.array([1, 2, 2, 0, 3])
+    assert surge_front(x, counts, spacing=0.01, lower=(0.0, 0.0)) == pytest.approx(0.025)
+    assert column_height(x, counts, spacing=0.01, lower=(0.0, 0.0)) == pytest.approx(0.005)
+
+
+def test_surface_and_pressure_profile_of_a_lattice():
+    dx = 0.01
+    xs, ys = np.meshgrid(np.arange(40) * dx + dx / 2, np.arange(20) * dx + dx / 2)
+    x = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    tops = surface_heights(x, dx, (0, 0), (0.4, 0.3))
+    assert np.allclose(tops, 0.2)
+    p = 1000 * 9.81 * (0.2 - x[:, 1])
+    d, mean_p = pressure_profile(x, p, 0.2, (0, 0), (0.4, 0.3), dx, 0.021)
+    np.testing.assert_allclose(mean_p, 1000 * 9.81 * d, rtol=1e-9)
+
+
+def test_reference_data_and_ritter_bound():
+    assert MARTIN_MOYCE_N2.shape == (15, 2)
+    assert np.all(MARTIN_MOYCE_N2[:, 1] < ritter_front(MARTIN_MOYCE_N2[:, 0]))
+    assert normalised_time(1.0, 0.05715, 2.0, 9.81) == pytest.approx(np.sqrt(2 * 9.81 / 0.05715))
+
+
+COARSE = 20  # particles across the column width
+
+
+def test_martin_moyce_coarse_front_stays_near_experiment(ti_f32, tmp_path):
+    result = martin_moyce.run_case(load_scene("martin_moyce"), [COARSE], compare_walls=False)
+    run = result["runs"][0]
+    assert run["status"] == "completed"
+    assert run["Z"][0] == pytest.approx(1.0) and run["H"][0] == pytest.approx(2.0)
+    # tolerances of the coarse run (the full figures are for >= 40 across, see README)
+    assert run["rms"] <= 0.09 and run["worst"] <= 0.14  # 0.058 and 0.100 seen
+    assert run["ritter_excess"] < 0.0
+    assert 0.85 <= run["slope"] / run["experiment_slope"] <= 1.15  # 0.98 seen
+    assert run["H"][-1] < 0.9  # the column has drained from the back wall (0.74 seen)
+    assert np.all(np.diff(run["Z"]) > -0.05)  # the front advances
+    json.dumps(result)  # the report is plain JSON
+
+
+def test_hydrostatic_coarse_tank_settles_on_its_floor(ti_f32):
+    scene = load_scene("hydrostatic", ["simulation.duration=0.8"])
+    result = hydrostatic.run_case(scene, [COARSE], compare_walls=False)
+    figures = {c["name"]: c["value"] for c in result["checks"]}
+    assert figures["floor force vs weight, relative error"] <= 0.025  # 0.015 seen
+    assert figures["residual speed / sqrt(g D)"] <= 0.04  # 0.022 seen
+    assert figures["surface height spread / spacing"] <= 2.0
+    run = result["runs"][0]
+    # the method's pressure force is half the gradient (see README): k (rho - rho0) settles
+    # at about twice the hydrostatic pressure
+    assert 1.7 <= run["pressure_slope_ratio"] <= 2.5  # 2.01 seen
