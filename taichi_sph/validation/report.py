@@ -10,13 +10,13 @@ from .reference import MARTIN_MOYCE_N2, ritter_front
 
 def table(results: list[dict]) -> str:
     """One line per check: case, figure, value, tolerance, verdict."""
-    lines = [f"{'case':<14} {'check':<52} {'value':>10} {'limit':>8}  result"]
+    lines = [f"{'case':<14} {'check':<66} {'value':>10} {'limit':>8}  result"]
     for result in results:
         for c in result["checks"]:
             op = ">=" if c["at_least"] else "<="
             verdict = ("pass" if c["passed"] else "FAIL") if c["enforced"] else "info"
             lines.append(
-                f"{result['case']:<14} {c['name']:<52} {c['value']:>10.4g} "
+                f"{result['case']:<14} {c['name']:<66} {c['value']:>10.4g} "
                 f"{op}{c['limit']:<7.3g}  {verdict}"
             )
     return "\n".join(lines)
