@@ -1,8 +1,9 @@
 """Spatial hash rebuilt every step: counting sort of particles into hashed cells.
 
 Space is cut into square cells of side ``cell_size >= h``. A cell's integer coordinates
-``(cx, cy)`` (padded by one cell on every side of the domain) give its linear id
-``(cx + 1) + (cy + 1) (nx + 2)``, and its bucket is ``id & (table_size - 1)``. The table has a
+``(cx, cy)`` (padded by ``PAD = 2`` cells on every side of the domain, so that the stencil of
+a wall image one cell outside stays inside the padding) give its linear id
+``(cx + 2) + (cy + 2) (nx + 4)``, and its bucket is ``id & (table_size - 1)``. The table has a
 power-of-two size of about twice the particle capacity, or the number of padded cells if that
 is smaller, so memory grows with the number of particles and never with the domain's size.
 
@@ -25,6 +26,9 @@ from .state import DIM, ParticleState, permute
 
 MIN_TABLE_SIZE = 16
 """Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
+PAD = 2
+"""Cells of padding round the domain: a query point may lie up to one cell outside (a wall
+image), and its 3 x 3 stencil one more."""
 
 
 def _next_pow2(n: int) -> int:
@@ -50,7 +54,7 @@ class SpatialHash:
         self.y0 = float(lower[1])
         self.nx = int(math.floor((upper[0] - lower[0]) * self.inv_cell)) + 1
         self.ny = int(math.floor((upper[1] - lower[1]) * self.inv_cell)) + 1
-        padded_cells = (self.nx + 2) * (self.ny + 2)
+        padded_cells = (self.nx + 2 * PAD) * (self.ny + 2 * PAD)
         wanted = min(2 * self.capacity, padded_cells)
         self.table_size = _next_pow2(max(MIN_TABLE_SIZE, wanted))
         self.mask = self.table_size - 1
@@ -87,7 +91,7 @@ class SpatialHash:
     @ti.func
     def bucket_of(self, c):
         """Bucket of the cell with integer coordinates ``c`` (any cell, even outside)."""
-        return ((c[0] + 1) + (c[1] + 1) * (self.nx + 2)) & self.mask
+        return ((c[0] + PAD) + (c[1] + PAD) * (self.nx + 2 * PAD)) & self.mask
 
     def rebuild(self, state: ParticleState, n: int) -> None:
         """Sort the ``n`` live particles of ``state`` by bucket and reorder their data."""

@@ -202,3 +202,42 @@ def test_gpu_falls_back_to_cpu_with_one_line(tmp_path):
     assert proc.returncode == 0
     if proc.stdout.strip() == "cpu":
         assert "no GPU backend is available, running on the CPU" in proc.stderr
+
+
+def test_validate_writes_report_plot_and_fails_on_missed_tolerance(tmp_path, capsys):
+    start("f32")
+    out = tmp_path / "v"
+    code = cli.main(
+        [
+            "validate",
+            "hydrostatic",
+            "--resolution",
+            "10",
+            "--out",
+            str(out),
+            "--set",
+            "simulation.duration=0.2",
+            "--arch",
+            runtime.default_arch(),
+        ]
+    )
+    assert code == cli.EXIT_UNSTABLE  # the coarse, unsettled tank misses its tolerances
+    report = json.loads((out / "report.json").read_text())
+    case = report["cases"][0]
+    assert case["case"] == "hydrostatic" and len(case["wall_models"]) == 2
+    assert (out / "hydrostatic.png").stat().st_size > 1000
+    table = capsys.readouterr().out
+    assert "floor force vs weight" in table and "FAIL" in table
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["validate", "nope"], "unknown validation case 'nope'"),
+        (["validate", "hydrostatic", "--resolution", "1"], "--resolution takes integers >= 2"),
+        (["validate", "--set", "column.widht=1"], "did you mean 'column.width'?"),
+    ],
+)
+def test_validate_bad_input(args, message, capsys):
+    assert cli.main(args) == cli.EXIT_BAD_INPUT
+    assert message in capsys.readouterr().err

@@ -99,3 +99,20 @@ def test_rules_are_reported_precisely(path, value, message):
 def test_base_scene_is_valid():
     scene = parse_scene(BASE, "scene.toml")
     assert scene.simulation.dt == "auto" and scene.simulation.wall_restitution == 0.75
+
+
+def test_column_shape_follows_the_column_table():
+    from taichi_sph.config_io import column_box
+
+    scene = load_scene("martin_moyce", ["column.aspect=1"])
+    box = column_box(scene.liquids[0].shapes[0], scene)
+    assert box.kind == "box" and box.lower == scene.domain.lower
+    assert box.upper == pytest.approx((scene.column.width, scene.column.width))
+    with pytest.raises(ConfigError, match="fluid outside the domain"):
+        load_scene("martin_moyce", ["column.aspect=3"])
+
+
+def test_wall_model_choices_are_checked():
+    assert load_scene("hydrostatic").simulation.wall_model == "mirror"
+    with pytest.raises(ConfigError, match="did you mean 'mirror'"):
+        load_scene("hydrostatic", ['simulation.wall_model="mirorr"'])

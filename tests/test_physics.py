@@ -140,14 +140,17 @@ def test_coincident_particles_stay_finite(ti_f32):
     assert rho[0] == pytest.approx(rho[1])
 
 
-def test_mirror_walls_match_explicit_ghost_particles(precision):
-    """Wall images seen through the visitor equal a numpy sum over explicit image particles."""
+@pytest.mark.parametrize(("upper", "n"), [((0.6, 0.4), 1000), ((0.2, 0.15), 200)])
+def test_mirror_walls_match_explicit_ghost_particles(precision, upper, n):
+    """Wall images seen through the visitor equal a numpy sum over explicit image particles
+    (the small tank fills its bucket table exactly, so an image's stencil at the table's end
+    would read past it without the hash's padding)."""
     from oracle import acceleration_with_ghosts, density_with_ghosts
 
     rng = np.random.default_rng(9)
     group = two_groups()[0]
-    lower, upper = (0.0, 0.0), (0.6, 0.4)
-    x = rng.uniform(0.0, 1.0, size=(1000, 2)) * np.array(upper)
+    lower = (0.0, 0.0)
+    x = rng.uniform(0.0, 1.0, size=(n, 2)) * np.array(upper)
     x[:30, 0] = 0.0  # on the wall itself
     x[30:60, 1] = rng.uniform(0.0, 0.2 * H, 30)  # hugging the floor
     x[60:70] = rng.uniform(0.0, 0.5 * H, (10, 2))  # in the corner

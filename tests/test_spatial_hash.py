@@ -121,8 +121,8 @@ def test_neighbouring_cells_sharing_a_bucket_are_visited_once(ti_f32):
     """Rows exactly ``table_size`` ids apart: the three rows of the stencil share buckets."""
     rng = np.random.default_rng(5)
     points = np.stack([rng.uniform(0, 3, 300), rng.uniform(0, 1, 300)], axis=1)
-    system = make(points, 0.1, domain=((0.0, 0.0), (102.15, 1.0)))
+    system = make(points, 0.1, domain=((0.0, 0.0), (101.95, 1.0)))
     grid = system.spatial_hash
-    assert grid.nx + 2 == grid.table_size and not grid.dense
+    assert grid.nx + 4 == grid.table_size and not grid.dense
     found = hash_neighbours(system)
     assert found == neighbour_sets(system.positions().astype(np.float64), 0.1)
