@@ -34,7 +34,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--arch",
-        choices=["cpu", "gpu", "cuda", "vulkan", "metal"],
+        choices=ARCH_CHOICES,
         default="cpu",
         help="Taichi backend; gpu falls back to the CPU when no GPU is found (default: cpu)",
     )
@@ -46,19 +46,27 @@ def _parser() -> argparse.ArgumentParser:
         help="simulated time (overrides simulation.duration)",
     )
     length.add_argument("--frames", type=int, metavar="N", help="number of video frames")
+    add_set_option(p, "override a config value (repeatable)")
+    p.add_argument("--seed", type=int, help="seed of the initial jitter (simulation.seed)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.add_argument("--list", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--version", action="version", version=f"taichi_sph {__version__}")
+    return p
+
+
+ARCH_CHOICES = ["cpu", "gpu", "cuda", "vulkan", "metal"]
+
+
+def add_set_option(p: argparse.ArgumentParser, help_text: str) -> None:
+    """The repeatable ``--set SECTION.KEY=VALUE`` option, shared by every command."""
     p.add_argument(
         "--set",
         dest="overrides",
         action="append",
         default=[],
         metavar="SECTION.KEY=VALUE",
-        help="override a config value (repeatable)",
+        help=help_text,
     )
-    p.add_argument("--seed", type=int, help="seed of the initial jitter (simulation.seed)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
-    p.add_argument("--list", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--version", action="version", version=f"taichi_sph {__version__}")
-    return p
 
 
 def list_scenes() -> int:

@@ -248,7 +248,8 @@ def _convert(tp: Any, value: Any, label: str, key: str, meta: typing.Mapping) ->
 
 def check_scene(scene: SceneConfig, label: str) -> None:
     """Cross-key rules: ranges, shapes inside the tank, unique names, a stable ``dt``."""
-    from .liquid import LiquidGroup, parse_colour
+    from .liquid import parse_colour
+    from .scenes import liquid_groups
     from .timestep import stable_step
 
     lo, hi = scene.domain.lower, scene.domain.upper
@@ -288,17 +289,7 @@ def check_scene(scene: SceneConfig, label: str) -> None:
             raise ConfigError(
                 label, f"render.{key}", "must be '#rrggbb'", getattr(scene.render, key)
             ) from None
-    groups = [
-        LiquidGroup(
-            name=liq.name,
-            reference_density=liq.reference_density,
-            bulk_modulus=liq.bulk_modulus,
-            viscosity=liq.viscosity,
-            numerical_viscosity=liq.numerical_viscosity,
-        )
-        for liq in scene.liquids
-    ]
-    limit = stable_step(sim.smoothing_length, groups, sim.gravity)
+    limit = stable_step(sim.smoothing_length, liquid_groups(scene), sim.gravity)
     if sim.dt != "auto" and sim.dt > limit.dt:
         raise ConfigError(label, "simulation.dt", f"exceeds the {limit.describe()}", sim.dt)
     frame = 1.0 / scene.render.fps

@@ -4,6 +4,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from ..config import SceneConfig
+from ..system import WALL_MODELS
 
 
 @dataclass(frozen=True)
@@ -38,3 +39,14 @@ def at_resolution(scene: SceneConfig, length: float, particles_across: int) -> S
             sim, particle_spacing=spacing, smoothing_length=ratio * spacing
         ),
     )
+
+
+def other_wall_models(scene: SceneConfig) -> list[SceneConfig]:
+    """``scene`` with each wall model other than its own."""
+    return [
+        dataclasses.replace(
+            scene, simulation=dataclasses.replace(scene.simulation, wall_model=model)
+        )
+        for model in WALL_MODELS
+        if model != scene.simulation.wall_model
+    ]

@@ -5,6 +5,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..cli import ARCH_CHOICES, add_set_option
+
 CASES = {"martin_moyce": "20,40,80", "hydrostatic": "40"}
 """Validation cases (each a scene in ``configs/``) and their default resolutions."""
 
@@ -30,15 +32,8 @@ def parser() -> argparse.ArgumentParser:
         + ")",
     )
     p.add_argument("--out", type=Path, default=Path("out") / "validate", metavar="DIR")
-    p.add_argument("--arch", choices=["cpu", "gpu", "cuda", "vulkan", "metal"], default="cpu")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override a scene value in every case",
-    )
+    p.add_argument("--arch", choices=ARCH_CHOICES, default="cpu")
+    add_set_option(p, "override a scene value in every case (repeatable)")
     return p
 
 

@@ -1,13 +1,12 @@
 """A tank of water at rest: floor force, hydrostatic pressure, residual motion, level surface."""
 
-import dataclasses
 import time
 
 import numpy as np
 
 from ..config import SceneConfig
 from ..scenes import build_system
-from .checks import Check, at_resolution
+from .checks import Check, at_resolution, other_wall_models
 from .measure import pressure_profile, surface_heights
 
 AVERAGE_FRACTION = 0.2
@@ -98,19 +97,14 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
 def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = True) -> dict:
     """The settled tank at the finest of ``resolutions`` with the scene's wall model; the
     other wall models are reported for information."""
-    from .martin_moyce import WALL_MODELS
-
     result = simulate(scene, max(resolutions))
     checks = list(result["checks"])
     others = []
-    for model in WALL_MODELS if compare_walls else ():
-        if model != scene.simulation.wall_model:
-            variant = dataclasses.replace(
-                scene, simulation=dataclasses.replace(scene.simulation, wall_model=model)
-            )
-            other = simulate(variant, max(resolutions))
-            others.append(other)
-            checks += [
-                {**c, "name": f"{c['name']} [{model}]", "enforced": False} for c in other["checks"]
-            ]
+    for variant in other_wall_models(scene) if compare_walls else ():
+        other = simulate(variant, max(resolutions))
+        others.append(other)
+        model = variant.simulation.wall_model
+        checks += [
+            {**c, "name": f"{c['name']} [{model}]", "enforced": False} for c in other["checks"]
+        ]
     return {"case": "hydrostatic", "runs": [result], "wall_models": others, "checks": checks}

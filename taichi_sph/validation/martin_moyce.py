@@ -1,6 +1,5 @@
 """The Martin & Moyce (1952) dam break: surge front and residual height against experiment."""
 
-import dataclasses
 import time
 
 import numpy as np
@@ -8,7 +7,7 @@ import numpy as np
 from ..config import SceneConfig
 from ..scenes import build_system
 from ..timestep import max_speed
-from .checks import Check, at_resolution
+from .checks import Check, at_resolution, other_wall_models
 from .measure import column_height, surge_front
 from .reference import MARTIN_MOYCE_ASPECT, MARTIN_MOYCE_N2, normalised_time, ritter_front
 
@@ -107,10 +106,6 @@ def evaluate(run: dict) -> dict:
     }
 
 
-WALL_MODELS = ("reflect", "mirror", "mirror_no_slip")
-"""Wall models compared at the finest resolution (for information) besides the scene's own."""
-
-
 def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = True) -> dict:
     """All resolutions with the scene's wall model: tolerances are judged at the finest,
     convergence across them. The other wall models run at the finest resolution and are
@@ -121,14 +116,10 @@ def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = T
         run.update(evaluate(run))
         runs.append(run)
     others = []
-    for model in WALL_MODELS if compare_walls else ():
-        if model != scene.simulation.wall_model:
-            variant = dataclasses.replace(
-                scene, simulation=dataclasses.replace(scene.simulation, wall_model=model)
-            )
-            run = simulate(variant, max(resolutions))
-            run.update(evaluate(run))
-            others.append(run)
+    for variant in other_wall_models(scene) if compare_walls else ():
+        run = simulate(variant, max(resolutions))
+        run.update(evaluate(run))
+        others.append(run)
     finest = max(runs, key=lambda r: r["resolution"])
     checks = [Check(**{k: v for k, v in c.items() if k != "passed"}) for c in finest["checks"]]
     checks.append(
