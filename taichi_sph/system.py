@@ -11,6 +11,7 @@ from . import diagnostics, runtime
 from .boundaries import collide_walls
 from .integrate import drift, kick
 from .liquid import Liquid, LiquidGroup
+from .masses import fit_masses
 from .physics import compute_acceleration, compute_density, floor_force
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
@@ -194,17 +195,9 @@ class ParticleSystem:
         )
 
     def _resolve_masses(self, group_of: np.ndarray) -> None:
-        """Least-squares masses for groups without one: ``min sum_i (rho_i - rho0_i)^2``.
-
-        ``rho_i = sum_g m_g S_ig`` with ``S_ig`` the unit-mass density that group ``g`` gives
-        particle ``i``; groups with a given mass enter as known terms.
-        """
-        unknown = [
-            k
-            for k in range(len(self.groups))
-            if np.isnan(self._masses[k]) and np.any(group_of == k)
-        ]
-        if not unknown:
+        """Fit the masses left unset (:func:`~taichi_sph.masses.fit_masses`) from the
+        unit-mass density each group gives every particle."""
+        if not np.any(np.isnan(self._masses)):
             return
         columns = []
         for k in range(len(self.groups)):
@@ -212,17 +205,8 @@ class ParticleSystem:
             unit[k] = 1.0
             self._load_model(unit)
             columns.append(self._density_by_id())
-        s = np.stack(columns, axis=1)
-        rho0 = np.array([self.groups[k].reference_density for k in group_of])
-        known = [k for k in range(len(self.groups)) if k not in unknown]
-        rhs = rho0 - s[:, known] @ np.nan_to_num(self._masses[known], nan=0.0)
-        solution, *_ = np.linalg.lstsq(s[:, unknown], rhs, rcond=None)
-        for k, m in zip(unknown, solution, strict=True):
-            if not m > 0:
-                raise ValueError(
-                    f"could not derive a positive mass for group {self.groups[k].name!r}"
-                )
-            self._masses[k] = m
+        rho0 = np.array([g.reference_density for g in self.groups])
+        self._masses = fit_masses(np.stack(columns, axis=1), group_of, rho0, self._masses)
         self._load_model(np.nan_to_num(self._masses, nan=0.0))
 
     def _density_by_id(self) -> np.ndarray:
