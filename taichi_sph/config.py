@@ -68,6 +68,8 @@ class SimulationConfig:
     wall_model: Literal["reflect", "mirror", "mirror_no_slip"] = "reflect"
     # reflect: the method's damped reflection only; mirror: plus mirrored ghost particles with
     # free slip; mirror_no_slip: ghosts whose velocity is reversed (a no-slip wall)
+    pressure_term: Literal["method", "consistent"] = "method"
+    # method: the description's p_i + p_j; consistent: 2 (p_i rho_j/rho_i + p_j rho_i/rho_j)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,12 @@ equation term by term. The bracket is the symmetric pressure force with the spik
 Mueller's viscosity Laplacian (see :mod:`taichi_sph.smoothing`); ``(1 - q)/q x_ij`` is computed
 as ``(1 - q) h x_ij / r`` and taken as zero for coincident particles. Between groups
 ``mu_ij`` is the arithmetic mean of the two viscosities.
+
+The method's ``(p_i + p_j)`` (Mueller's ``(p_i + p_j) / 2`` symmetrisation) is half of a
+pressure gradient: on a regular lattice a linear pressure gives ``0.5 M grad p / rho`` with
+``M`` the discrete moment of the spiky gradient (0.876 at ``h = 2.1`` spacings). The opt-in
+``consistent`` pressure term replaces it with ``2 (p_i rho_j / rho_i + p_j rho_i / rho_j)``,
+i.e. the usual ``p_i / rho_i^2 + p_j / rho_j^2`` form, which gives ``M grad p / rho``.
 """
 
 import math
@@ -58,7 +64,15 @@ def force_term(
         gi = state.group[i]
         gj = state.group[j]
         rho_j = state.rho[j]
-        p_sum = pressure(model, gi, state.rho[i]) + pressure(model, gj, rho_j)
+        rho_i = state.rho[i]
+        p_sum = pressure(model, gi, rho_i) + pressure(model, gj, rho_j)
+        if ti.static(model.consistent_pressure):
+            # 2 (p_i rho_j / rho_i + p_j rho_i / rho_j): with the 1 / (rho_i rho_j) below,
+            # the gradient form 2 (p_i / rho_i^2 + p_j / rho_j^2) of Monaghan (1992)
+            p_sum = 2.0 * (
+                pressure(model, gi, rho_i) * rho_j / rho_i
+                + pressure(model, gj, rho_j) * rho_i / rho_j
+            )
         mu_ij = 0.5 * (model.mu[gi] + model.mu[gj])
         push = ti.zero(x_ij)
         if r > 0:

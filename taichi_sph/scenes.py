@@ -63,6 +63,7 @@ def build_system(scene: SceneConfig) -> ParticleSystem:
         groups=groups,
         wall_restitution=sim.wall_restitution,
         wall_model=sim.wall_model,
+        pressure_term=sim.pressure_term,
     )
     rng = np.random.default_rng(sim.seed)
     lo, hi = np.array(scene.domain.lower), np.array(scene.domain.upper)

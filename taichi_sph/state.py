@@ -88,11 +88,20 @@ class Model:
     (``mass`` in kg, ``rho0`` reference density in kg/m^2, ``k`` bulk modulus in m^2/s^2,
     ``mu`` viscosity in kg/s), the smoothing length ``h`` (m), ``gravity`` (m/s^2) and the
     box walls ``lower``, ``upper`` (m). ``mirror_walls`` (fixed at construction, compiled in)
-    makes the box walls act on the fluid through mirrored ghost particles.
+    makes the box walls act on the fluid through mirrored ghost particles (``no_slip``: the
+    images move against their originals); ``consistent_pressure`` selects the opt-in pressure
+    term of :mod:`taichi_sph.physics`.
     """
 
-    def __init__(self, n_groups: int, mirror_walls: bool = False, no_slip: bool = False):
+    def __init__(
+        self,
+        n_groups: int,
+        mirror_walls: bool = False,
+        no_slip: bool = False,
+        consistent_pressure: bool = False,
+    ):
         self.n_groups = int(n_groups)
+        self.consistent_pressure = bool(consistent_pressure)
         self.mirror_walls = bool(mirror_walls)
         self.no_slip = bool(no_slip)
         self.mass = ti.field(float)

@@ -19,6 +19,8 @@ from .timestep import StepLimit, stable_step
 
 WALL_MODELS = ("reflect", "mirror", "mirror_no_slip")
 """Box-wall models: damped reflection only, or reflection plus mirrored ghost particles."""
+PRESSURE_TERMS = ("method", "consistent")
+"""The method's ``p_i + p_j`` pressure term, or the opt-in gradient-consistent one."""
 
 
 class ParticleSystem:
@@ -28,7 +30,9 @@ class ParticleSystem:
     ``wall_restitution`` ``d`` (the fraction of velocity kept at a bounce). With
     ``wall_model="mirror"`` the walls also act on the fluid through mirrored ghost particles
     (full support and free slip, see :func:`~taichi_sph.spatial_hash.for_each_ghost`); the
-    reflection stays as the safety net that keeps every particle inside. ``smoothing_length``
+    reflection stays as the safety net that keeps every particle inside. ``pressure_term``
+    ``"consistent"`` opts out of the method's half-gradient pressure term (see
+    :mod:`taichi_sph.physics`). ``smoothing_length``
     is the interaction radius ``h`` (m); ``gravity`` is ``g`` (m/s^2).
 
     Particle arrays returned by :meth:`positions` and friends are always in the order the
@@ -44,6 +48,7 @@ class ParticleSystem:
         gravity: Sequence[float] = (0.0, -9.81),
         wall_restitution: float = 0.75,
         wall_model: str = "reflect",
+        pressure_term: str = "method",
     ):
         (x0, y0), (x1, y1) = domain
         self.lower = np.array([x0, y0], dtype=np.float64)
@@ -66,6 +71,11 @@ class ParticleSystem:
         if wall_model not in WALL_MODELS:
             raise ValueError(f"wall_model must be one of {WALL_MODELS}, got {wall_model!r}")
         self.wall_model = wall_model
+        if pressure_term not in PRESSURE_TERMS:
+            raise ValueError(
+                f"pressure_term must be one of {PRESSURE_TERMS}, got {pressure_term!r}"
+            )
+        self.pressure_term = pressure_term
         self.groups = list(groups)
         if not self.groups:
             raise ValueError("a ParticleSystem needs at least one LiquidGroup")
@@ -170,6 +180,7 @@ class ParticleSystem:
             len(self.groups),
             mirror_walls=self.wall_model.startswith("mirror"),
             no_slip=self.wall_model == "mirror_no_slip",
+            consistent_pressure=self.pressure_term == "consistent",
         )
         self._hash = SpatialHash(cap, self.lower, self.upper, self.smoothing_length)
         pad = cap - n

@@ -188,3 +188,50 @@ def test_mirror_walls_match_explicit_ghost_particles(precision, upper, n):
     )
     error = np.linalg.norm(system.accelerations() - expected_a, axis=1) / scale
     assert np.max(error) <= TOLERANCE[precision]
+
+
+def lattice_sums(ratio: float) -> tuple[float, float]:
+    """On a unit square lattice with ``h = ratio`` spacings: the moment
+    ``|sum_j V_j x_j d/dx W_spiky|`` with ``V_j = 1 / rho`` (1 for an exact discrete gradient)
+    and the unit-mass poly6 density ``rho``."""
+    k = int(np.ceil(ratio)) + 1
+    ii, jj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1))
+    x = np.stack([ii.ravel(), jj.ravel()], 1).astype(float)
+    r = np.linalg.norm(x, axis=1)
+    rho = (4 / (np.pi * ratio**8) * np.where(r < ratio, (ratio**2 - r**2) ** 3, 0)).sum()
+    near = (r < ratio) & (r > 0)
+    grad = -30 / (np.pi * ratio**5) * ((ratio - r[near]) ** 2 / r[near])[:, None] * -x[near]
+    return float(abs(np.sum(x[near, 0] * grad[:, 0])) / rho), float(rho)
+
+
+@pytest.mark.parametrize(("term", "factor"), [("method", 0.5), ("consistent", 1.0)])
+def test_pressure_term_gradient_on_a_lattice(ti_f64, term, factor):
+    """A linear pressure on a regular lattice: the method's ``p_i + p_j`` term gives half the
+    gradient times the lattice moment ``M``; the consistent term gives ``M`` times it."""
+    n, dx, k, rho0, slope = 30, 1.0 / 30, 1e5, 1000.0, 9810.0
+    xs, ys = np.meshgrid(np.arange(n) * dx + dx / 2, np.arange(n) * dx + dx / 2)
+    x = np.stack([xs.ravel(), ys.ravel()], 1)
+    moment, unit_density = lattice_sums(2.1)
+    group = LiquidGroup(
+        name="w",
+        reference_density=rho0,
+        bulk_modulus=k,
+        viscosity=0.0,
+        particle_mass=rho0 * dx * dx / unit_density,
+    )  # the lattice's own mass
+    system = ParticleSystem(
+        domain=((0, 0), (1, 1)),
+        smoothing_length=2.1 * dx,
+        gravity=(0, 0),
+        groups=[group],
+        pressure_term=term,
+    )
+    system.add_particles(group, x)
+    system.compute_density()
+    rho = rho0 + slope * (0.5 - x[:, 1]) / k  # p = slope (0.5 - y): grad p = -slope e_y
+    system.state.rho.from_numpy(rho[system.state.pid.to_numpy()[: len(x)]])
+    system.compute_acceleration()
+    centre = np.all(np.abs(x - 0.5) < 0.15, axis=1)
+    a_y = system.accelerations()[centre, 1] * rho[centre]
+    expected = factor * moment * slope
+    np.testing.assert_allclose(a_y, expected, rtol=1e-3)
