@@ -18,6 +18,7 @@ commands:
   python -m taichi_sph SCENE [options]   run a built-in scene (by name) or a scene TOML file
   python -m taichi_sph list              list the built-in scenes
   python -m taichi_sph validate [CASE]   compare with experiment and analytic solutions
+  python -m taichi_sph bench             particle-steps per second by particle count
 """
 
 
@@ -91,6 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "list" or "--list" in argv:
         return list_scenes()
+    if argv and argv[0] == "bench":
+        from .bench import main as bench
+
+        return bench(argv[1:])
     if argv and argv[0] == "validate":
         from .validation.command import main as validate
 

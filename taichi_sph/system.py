@@ -226,7 +226,9 @@ class ParticleSystem:
 
     # -- the method's four phases -----------------------------------------------------------
 
-    def _rebuild_hash(self) -> None:
+    def rebuild_hash(self) -> None:
+        """Sort the particles into the spatial hash if they moved since the last sort (the
+        first thing :meth:`compute_density` does; public so that it can be timed alone)."""
         self._ensure_ready()
         if not self._hash_current:
             self._hash.rebuild(self._state, self._n)
@@ -234,13 +236,13 @@ class ParticleSystem:
 
     def compute_density(self) -> None:
         """Phase 1: rebuild the spatial hash if particles moved, then every ``rho_i``."""
-        self._rebuild_hash()
+        self.rebuild_hash()
         if self._n:
             compute_density(self._state, self._model, self._hash, self._n)
 
     def compute_acceleration(self) -> None:
         """Phase 2: every ``a_i`` from the current densities."""
-        self._rebuild_hash()
+        self.rebuild_hash()
         if self._n:
             compute_acceleration(self._state, self._model, self._hash, self._n)
 
@@ -357,7 +359,7 @@ class ParticleSystem:
 
     def neighbour_counts(self) -> np.ndarray:
         """Real neighbours within ``h`` (the particle and wall images not counted), (N,) by id."""
-        self._rebuild_hash()
+        self.rebuild_hash()
         if self._n:
             out = self._state.scratch_i32
             diagnostics.count_neighbours(self._state, self._model, self._hash, self._n, out)
@@ -366,7 +368,7 @@ class ParticleSystem:
     def floor_force(self) -> np.ndarray:
         """Force (2,) in N/m that the mirrored floor exerts on the fluid at the current state
         (zero without mirror walls; densities must be current)."""
-        self._rebuild_hash()
+        self.rebuild_hash()
         if not (self._n and self._model.mirror_walls):
             return np.zeros(DIM)
         return np.asarray(floor_force(self._state, self._model, self._hash, self._n), np.float64)

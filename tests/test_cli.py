@@ -241,3 +241,29 @@ def test_validate_writes_report_plot_and_fails_on_missed_tolerance(tmp_path, cap
 def test_validate_bad_input(args, message, capsys):
     assert cli.main(args) == cli.EXIT_BAD_INPUT
     assert message in capsys.readouterr().err
+
+
+def test_bench_prints_a_table_and_writes_json(tmp_path, capsys):
+    start("f32")
+    out = tmp_path / "bench.json"
+    code = cli.main(
+        [
+            "bench",
+            "--sizes",
+            "300",
+            "--steps",
+            "2",
+            "--repeats",
+            "2",
+            "--json",
+            str(out),
+            "--arch",
+            runtime.default_arch(),
+        ]
+    )
+    assert code == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert len(rows) == 1 and 250 <= rows[0]["particles"] <= 350
+    assert rows[0]["particle_steps_per_second"] > 0 and 5 <= rows[0]["neighbours"] <= 20
+    assert set(rows[0]["phase_time"]) == {"hash", "density", "acceleration", "integration", "walls"}
+    assert "Mpart-steps/s" in capsys.readouterr().out

@@ -1,0 +1,151 @@
+"""``python -m taichi_sph bench``: particle-steps per second of the dam-break step, by size.
+
+Each size scales the ``dam_break`` scene's particle spacing (and ``h`` with it, keeping the
+scene's ``h / spacing``) so that the column holds about N particles, runs warm-up steps (the
+first of which compiles the kernels), then times ``--steps`` full steps ``--repeats`` times
+and reports the median, with the split of one step between its phases, each timed alone
+with a device synchronisation after it.
+"""
+
+import argparse
+import dataclasses
+import json
+import math
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import taichi as ti
+
+PHASES = ("hash", "density", "acceleration", "integration", "walls")
+WARMUP_STEPS = 20
+"""Steps run before timing (the first one compiles)."""
+
+
+def parser() -> argparse.ArgumentParser:
+    from .cli import ARCH_CHOICES
+
+    p = argparse.ArgumentParser(
+        prog="python -m taichi_sph bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--arch", choices=ARCH_CHOICES, default="cpu")
+    p.add_argument("--sizes", default="10000,40000,160000,640000", metavar="N[,N...]")
+    p.add_argument("--steps", type=int, default=50, help="timed steps per repeat")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--precision", choices=["f32", "f64"], default="f32")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the table as JSON")
+    return p
+
+
+def scene_for(n_particles: int):
+    """The dam-break scene with about ``n_particles`` in its column."""
+    from .config_io import load_scene
+
+    scene = load_scene("dam_break")
+    shape = scene.liquids[0].shapes[0]
+    area = (shape.upper[0] - shape.lower[0]) * (shape.upper[1] - shape.lower[1])
+    sim = scene.simulation
+    spacing = math.sqrt(area / n_particles)
+    ratio = sim.smoothing_length / sim.particle_spacing
+    sim = dataclasses.replace(sim, particle_spacing=spacing, smoothing_length=ratio * spacing)
+    return dataclasses.replace(scene, simulation=sim)
+
+
+def _timed(fn) -> float:
+    ti.sync()
+    start = time.perf_counter()
+    fn()
+    ti.sync()
+    return time.perf_counter() - start
+
+
+def measure(n_particles: int, steps: int, repeats: int) -> dict:
+    """Figures for one size."""
+    from .scenes import build_system
+
+    system = build_system(scene_for(n_particles))
+    dt = system.stable_step().dt
+    compile_time = _timed(lambda: system.step(dt))
+    for _ in range(WARMUP_STEPS):
+        system.step(dt)
+    neighbours = float(np.mean(system.neighbour_counts()) + 1.0)  # the particle itself too
+
+    def run_steps():
+        for _ in range(steps):
+            system.step(dt)
+
+    totals = [_timed(run_steps) / steps for _ in range(repeats)]
+    phases = {name: [] for name in PHASES}
+    for _ in range(repeats):
+        phases["hash"].append(_timed(system.rebuild_hash))
+        phases["density"].append(_timed(system.compute_density))
+        phases["acceleration"].append(_timed(system.compute_acceleration))
+        phases["integration"].append(_timed(lambda: system.symplectic_euler(dt)))
+        phases["walls"].append(_timed(lambda: system.wall_collision(dt)))
+    step_time = statistics.median(totals)
+    n = system.n_particles
+    return {
+        "particles": n,
+        "neighbours": neighbours,
+        "step_time": step_time,
+        "particle_steps_per_second": n / step_time,
+        "phase_time": {k: statistics.median(v) for k, v in phases.items()},
+        "bytes_per_particle": system.bytes_per_particle(),
+        "compile_time": compile_time,
+        "repeats": totals,
+    }
+
+
+def table(rows: list[dict]) -> str:
+    """The benchmark table."""
+    head = (
+        f"{'N':>9} {'neigh':>6} {'Mpart-steps/s':>14} "
+        + " ".join(f"{p[:6]:>7}" for p in PHASES)
+        + f" {'B/part':>7} {'compile s':>9}"
+    )
+    lines = [head]
+    for r in rows:
+        total = sum(r["phase_time"].values())
+        split = " ".join(f"{100 * r['phase_time'][p] / total:6.1f}%" for p in PHASES)
+        lines.append(
+            f"{r['particles']:>9} {r['neighbours']:>6.1f} "
+            f"{r['particle_steps_per_second'] / 1e6:>14.3f} {split} "
+            f"{r['bytes_per_particle']:>7.0f} {r['compile_time']:>9.2f}"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> int:
+    """Entry point of the ``bench`` command."""
+    from . import __version__
+    from .cli import EXIT_OK, fail
+    from .runtime import RuntimeSetupError, init
+
+    args = parser().parse_args(argv)
+    try:
+        sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
+    except ValueError:
+        return fail(f"--sizes takes integers, e.g. 10000,40000; got {args.sizes!r}")
+    if not sizes or min(sizes) < 10 or args.steps < 1 or args.repeats < 1:
+        return fail("--sizes must be >= 10 and --steps, --repeats >= 1")
+    try:
+        rt = init(args.arch, args.precision)
+    except RuntimeSetupError as exc:
+        return fail(str(exc))
+    rows = []
+    for n in sizes:
+        rows.append(measure(n, args.steps, args.repeats))
+        print(f"bench: N = {rows[-1]['particles']} done", flush=True)
+    print(
+        f"taichi_sph {__version__} on {rt.arch} ({rt.precision}), dam_break step, "
+        f"median of {args.repeats} x {args.steps} steps"
+    )
+    print(table(rows))
+    if args.json:
+        args.json.write_text(
+            json.dumps({"arch": rt.arch, "precision": rt.precision, "rows": rows}, indent=1) + "\n"
+        )
+    return EXIT_OK
