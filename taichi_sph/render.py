@@ -10,7 +10,6 @@ import numpy as np
 import taichi as ti
 
 from .liquid import parse_colour
-from .state import DIM
 
 SPEED_LIGHTENING = 0.7
 """Fraction of the way to white that a particle at ``speed_scale`` or faster is drawn."""
@@ -138,4 +137,4 @@ def _compose(r: ti.template()):
         r.image[row, col] = ti.cast(ti.math.clamp(out * 255.0 + 0.5, 0.0, 255.0), ti.u8)
 
 
-__all__ = ["DIM", "Renderer"]
+__all__ = ["Renderer"]
