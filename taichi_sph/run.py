@@ -28,7 +28,6 @@ from .progress import Progress
 from .render import Renderer
 from .scenes import Stepping, build_system, choose_stepping
 from .system import ParticleSystem
-from .timestep import max_speed
 from .video import PreviewStrip, VideoWriter
 
 COMPLETED, UNSTABLE, INTERRUPTED = "completed", "unstable", "interrupted"
@@ -50,20 +49,6 @@ class RunReport:
     video: Path | None = None
     manifest: Path | None = None
     preview: Path | None = None
-
-
-def health_problem(system: ParticleSystem, speed_limit: float, t: float) -> str | None:
-    """Why the state is unusable (non-finite values, supersonic particles), or None."""
-    bad = system.non_finite_count()
-    if bad:
-        return f"{bad} particle(s) have a NaN or infinite position or velocity at t = {t:.4g} s"
-    top = system.max_speed()
-    if top > speed_limit:
-        return (
-            f"a particle reached {top:.3g} m/s, above the sound speed {speed_limit:.3g} m/s, "
-            f"at t = {t:.4g} s; lower simulation.dt or raise bulk_modulus or viscosity"
-        )
-    return None
 
 
 class _TerminatedError(Exception):
@@ -110,7 +95,6 @@ def run_scene(
     n_frames = frame_count(scene, frames)
     write_config(scene, system, stepping, out_dir / "config.json")
     renderer = make_renderer(scene, system)
-    limit = max_speed(system.groups)
     if not quiet:
         rt = runtime.current()
         print(
@@ -132,7 +116,7 @@ def run_scene(
                         system.step(stepping.dt)
                     report.steps += stepping.steps_per_frame
                     report.simulated_time = report.steps * stepping.dt
-                    problem = health_problem(system, limit, report.simulated_time)
+                    problem = system.instability(report.simulated_time)
                     clock = _lap(report, "simulate", clock)
                     if problem:
                         report.status, report.reason = UNSTABLE, problem

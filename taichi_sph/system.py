@@ -15,7 +15,7 @@ from .masses import fit_masses
 from .physics import compute_acceleration, compute_density, floor_force
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
-from .timestep import StepLimit, stable_step
+from .timestep import StepLimit, max_speed, stable_step
 
 WALL_MODELS = ("reflect", "mirror", "mirror_no_slip")
 """Box-wall models: damped reflection only, or reflection plus mirrored ghost particles."""
@@ -341,6 +341,21 @@ class ParticleSystem:
         """Largest particle speed (m/s)."""
         self._ensure_ready()
         return math.sqrt(diagnostics.max_speed_squared(self._state, self._n)) if self._n else 0.0
+
+    def instability(self, t: float) -> str | None:
+        """Why the state is unusable at time ``t`` (s): NaN or infinite values, or a particle
+        faster than the sound speed allows (:func:`~taichi_sph.timestep.max_speed`); None
+        when it is healthy."""
+        bad = self.non_finite_count()
+        if bad:
+            return f"{bad} particle(s) have a NaN or infinite position or velocity at t = {t:.4g} s"
+        top, limit = self.max_speed(), max_speed(self.groups)
+        if top > limit:
+            return (
+                f"a particle reached {top:.3g} m/s, above the sound speed {limit:.3g} m/s, "
+                f"at t = {t:.4g} s; lower simulation.dt or raise bulk_modulus or viscosity"
+            )
+        return None
 
     def total_momentum(self) -> np.ndarray:
         """``sum_i m_i v_i`` (2,) in kg m/s."""

@@ -6,7 +6,6 @@ import numpy as np
 
 from ..config import SceneConfig
 from ..scenes import build_system
-from ..timestep import max_speed
 from .checks import Check, at_resolution, other_wall_models
 from .measure import column_height, surge_front
 from .reference import MARTIN_MOYCE_ASPECT, MARTIN_MOYCE_N2, normalised_time, ritter_front
@@ -32,7 +31,6 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
     spacing = scene.simulation.particle_spacing
     lower = scene.domain.lower
     dt = system.stable_step().dt
-    limit = max_speed(system.groups)
     t_of_T = 1.0 / float(normalised_time(1.0, a, aspect, g))
     steps_per_sample = max(1, int(round(SAMPLE_DT * t_of_T / dt)))
     samples = int(np.ceil(T_END / SAMPLE_DT))
@@ -43,7 +41,7 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
         if k:
             for _ in range(steps_per_sample):
                 system.step(dt)
-            if system.non_finite_count() or system.max_speed() > limit:
+            if system.instability(t[-1] + steps_per_sample * dt):
                 status = "unstable"
                 break
         x, counts = system.positions(), system.neighbour_counts()
