@@ -38,7 +38,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _resolutions(text: str) -> list[int]:
-    values = [int(v) for v in text.split(",") if v.strip()]
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
     if not values or min(values) < 2:
         raise ValueError("--resolution takes integers >= 2, e.g. 40 or 20,40,80")
     return values
