@@ -11,10 +11,14 @@ Acceleration, with ``q_ij = r_ij / h``, ``p = k (rho - rho_0)`` per group::
            [15 (p_i + p_j) (1 - q_ij) / q_ij x_ij - 40 mu_ij v_ij]
 
 With one group ``p_i + p_j = k (rho_i + rho_j - 2 rho_0)`` and ``mu_ij = mu``: the method's
-equation term by term. The bracket is the symmetric pressure force with the spiky gradient and
-Mueller's viscosity Laplacian (see :mod:`taichi_sph.smoothing`); ``(1 - q)/q x_ij`` is computed
-as ``(1 - q) h x_ij / r`` and taken as zero for coincident particles. Between groups
-``mu_ij`` is the arithmetic mean of the two viscosities.
+equation term by term. It is computed through the smoothing functions it is made of
+(:mod:`taichi_sph.smoothing`)::
+
+    f_ij = m_j / rho_j [ -(p_i + p_j) / 2 grad W_spiky(x_ij) + mu_ij lap W_visc(r_ij) v_ji ]
+
+since ``grad W_spiky = -30 / (pi h^5) (h - r)^2 x_ij / r`` and
+``lap W_visc = 40 / (pi h^5) (h - r)``; the pressure part is zero for coincident particles.
+Between groups ``mu_ij`` is the arithmetic mean of the two viscosities.
 
 The method's ``(p_i + p_j)`` (Mueller's ``(p_i + p_j) / 2`` symmetrisation) is half of a
 pressure gradient: on a regular lattice a linear pressure gives ``0.5 M grad p / rho`` with
@@ -23,18 +27,11 @@ pressure gradient: on a regular lattice a linear pressure gives ``0.5 M grad p /
 i.e. the usual ``p_i / rho_i^2 + p_j / rho_j^2`` form, which gives ``M grad p / rho``.
 """
 
-import math
-
 import taichi as ti
 
-from .smoothing import w_poly6
+from .smoothing import grad_w_spiky, lap_w_viscosity, w_poly6
 from .spatial_hash import for_each_ghost, for_each_neighbour
 from .state import DIM
-
-PRESSURE_FACTOR = 15.0
-"""The method's pressure coefficient: ``15 = 30 / 2`` from the 2D spiky gradient."""
-VISCOSITY_FACTOR = 40.0
-"""The method's viscosity coefficient: the 2D viscosity-Laplacian normalisation times pi."""
 
 
 @ti.func
@@ -60,7 +57,6 @@ def force_term(
     if j != i or flip.min() < 0:
         h = model.h[None]
         r = ti.sqrt(r2)
-        one_minus_q = 1.0 - r / h
         gi = state.group[i]
         gj = state.group[j]
         rho_j = state.rho[j]
@@ -74,16 +70,13 @@ def force_term(
                 + pressure(model, gj, rho_j) * rho_i / rho_j
             )
         mu_ij = 0.5 * (model.mu[gi] + model.mu[gj])
-        push = ti.zero(x_ij)
-        if r > 0:
-            push = PRESSURE_FACTOR * p_sum * one_minus_q * h / r * x_ij
         v_j = flip * state.v[j]  # a real neighbour, or an image with free slip
         if ti.static(model.no_slip):  # noqa: SIM102 (the outer condition is compile-time)
             if flip.min() < 0:
                 v_j = -state.v[j]  # no slip: the image moves against its original
-        v_ij = state.v[i] - v_j
-        scale = model.mass[gj] / (math.pi * h**4 * rho_j) * one_minus_q
-        acc += scale * (push - VISCOSITY_FACTOR * mu_ij * v_ij)
+        push = -0.5 * p_sum * grad_w_spiky(x_ij, r, h)
+        drag = mu_ij * lap_w_viscosity(r, h) * (v_j - state.v[i])
+        acc += model.mass[gj] / rho_j * (push + drag)
 
 
 @ti.kernel
