@@ -36,14 +36,11 @@ def reflect(x, v, axis: ti.template(), b, d, dt):
 
 @ti.kernel
 def collide_walls(
-    state: ti.template(),
-    n: ti.i32,
-    lower: ti.types.vector(DIM, float),
-    upper: ti.types.vector(DIM, float),
-    restitution: float,
-    dt: float,
+    state: ti.template(), model: ti.template(), n: ti.i32, restitution: float, dt: float
 ):
-    """Keep the ``n`` live particles inside the box ``lower``-``upper`` (m)."""
+    """Keep the ``n`` live particles inside the box ``model.lower``-``model.upper`` (m)."""
+    lower = model.lower[None]
+    upper = model.upper[None]
     for i in range(n):
         x = state.x[i]
         v = state.v[i]

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .runtime import ARCHES
 
 EXIT_OK, EXIT_UNSTABLE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -55,7 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-ARCH_CHOICES = ["cpu", "gpu", "cuda", "vulkan", "metal"]
+ARCH_CHOICES = list(ARCHES)
 
 
 def add_set_option(p: argparse.ArgumentParser, help_text: str) -> None:

@@ -31,12 +31,11 @@ def max_speed_squared(state: ti.template(), n: ti.i32) -> float:
 
 
 @ti.kernel
-def momentum(state: ti.template(), model: ti.template(), n: ti.i32) -> ti.types.vector(DIM, float):
-    """Total momentum ``sum_i m_i v_i`` (kg m/s)."""
-    total = ti.Vector.zero(float, DIM)
+def momentum(state: ti.template(), model: ti.template(), n: ti.i32):
+    """Total momentum ``sum_i m_i v_i`` (kg m/s) into ``state.vector_sum``."""
+    state.vector_sum[None] = ti.Vector.zero(float, DIM)
     for i in range(n):
-        total += model.mass[state.group[i]] * state.v[i]
-    return total
+        state.vector_sum[None] += model.mass[state.group[i]] * state.v[i]
 
 
 @ti.kernel

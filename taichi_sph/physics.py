@@ -109,13 +109,11 @@ def floor_force_term(
 
 
 @ti.kernel
-def floor_force(
-    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32
-) -> ti.types.vector(DIM, float):
-    """Force of the mirrored floor on the fluid, ``sum_i m_i / rho_i sum_ghosts f_ij`` (N/m)."""
-    total = ti.Vector.zero(float, DIM)
+def floor_force(state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32):
+    """Force of the mirrored floor on the fluid, ``sum_i m_i / rho_i sum_ghosts f_ij`` (N/m),
+    into ``state.vector_sum``."""
+    state.vector_sum[None] = ti.Vector.zero(float, DIM)
     for i in range(n):
         f = ti.Vector.zero(float, DIM)
         for_each_ghost(grid, state, model, i, floor_force_term, f)
-        total += model.mass[state.group[i]] / state.rho[i] * f
-    return total
+        state.vector_sum[None] += model.mass[state.group[i]] / state.rho[i] * f

@@ -85,11 +85,6 @@ class Stepping:
     dt: float
     steps_per_frame: int
 
-    @property
-    def frame_interval(self) -> float:
-        """Simulated time between frames (s)."""
-        return self.dt * self.steps_per_frame
-
 
 def choose_stepping(scene: SceneConfig, system: ParticleSystem) -> Stepping:
     """``dt = "auto"``: the largest step within the stable limit that divides the frame

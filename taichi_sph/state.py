@@ -19,7 +19,9 @@ class ParticleState:
     ``x``, ``v``, ``a``: position (m), velocity (m/s), acceleration (m/s^2), vectors of ``DIM``.
     ``rho``: density (kg/m^2). ``group``: index into the :class:`GroupTable` (i32).
     ``pid``: stable particle id (i32). The ``*_buf`` twins are scratch space for reordering;
-    ``scratch_i32`` holds per-particle integer results of diagnostics (neighbour counts).
+    ``scratch_i32`` holds per-particle integer results of diagnostics (neighbour counts) and
+    ``vector_sum`` (0-D) their vector sums: a kernel's return type is fixed before ``init``
+    chooses the float width, so vector results go through a field of the right width.
     """
 
     def __init__(self, capacity: int):
@@ -37,7 +39,9 @@ class ParticleState:
         self.group_buf = ti.field(ti.i32)
         self.pid_buf = ti.field(ti.i32)
         self.scratch_i32 = ti.field(ti.i32)
+        self.vector_sum = ti.Vector.field(DIM, float)
         builder = ti.FieldsBuilder()
+        builder.place(self.vector_sum)
         builder.dense(ti.i, self.capacity).place(
             self.x, self.v, self.a, self.rho, self.group, self.pid
         )

@@ -258,14 +258,7 @@ class ParticleSystem:
         """Phase 4: damped reflection at the box walls (see :mod:`taichi_sph.boundaries`)."""
         self._ensure_ready()
         if self._n:
-            collide_walls(
-                self._state,
-                self._n,
-                self.lower.tolist(),
-                self.upper.tolist(),
-                self.wall_restitution,
-                float(dt),
-            )
+            collide_walls(self._state, self._model, self._n, self.wall_restitution, float(dt))
         self._hash_current = False
 
     def step(self, dt: float) -> None:
@@ -360,7 +353,8 @@ class ParticleSystem:
     def total_momentum(self) -> np.ndarray:
         """``sum_i m_i v_i`` (2,) in kg m/s."""
         self._ensure_ready()
-        return np.asarray(diagnostics.momentum(self._state, self._model, self._n), np.float64)
+        diagnostics.momentum(self._state, self._model, self._n)
+        return self._state.vector_sum.to_numpy().astype(np.float64)
 
     def kinetic_energy(self) -> float:
         """Kinetic energy (J per unit depth)."""
@@ -386,7 +380,8 @@ class ParticleSystem:
         self.rebuild_hash()
         if not (self._n and self._model.mirror_walls):
             return np.zeros(DIM)
-        return np.asarray(floor_force(self._state, self._model, self._hash, self._n), np.float64)
+        floor_force(self._state, self._model, self._hash, self._n)
+        return self._state.vector_sum.to_numpy().astype(np.float64)
 
     def total_mass(self) -> float:
         """Sum of particle masses (kg per unit depth)."""

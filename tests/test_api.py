@@ -62,3 +62,19 @@ def test_liquid_record_and_growing_a_running_system(ti_f32):
     assert isinstance(record, Liquid) and record.group == "water"
     assert record.position[0] == pytest.approx(0.2 + 2e-3, abs=1e-5)
     assert system.positions()[2][1] < 0.9  # the new particle falls
+
+
+def test_momentum_and_energies_match_their_definitions(ti_f64):
+    rng = np.random.default_rng(2)
+    group = water(particle_mass=0.7)
+    system = ParticleSystem(
+        domain=((0, 0), (1, 1)), smoothing_length=0.05, gravity=(0.5, -9.81), groups=[group]
+    )
+    x, v = rng.uniform(0.1, 0.9, (50, 2)), rng.normal(size=(50, 2))
+    system.add_particles(group, x, v)
+    system.compute_density()  # reorders the particles: sums must not depend on it
+    assert system.total_momentum() == pytest.approx(0.7 * v.sum(axis=0), rel=1e-12)
+    assert system.kinetic_energy() == pytest.approx(0.5 * 0.7 * np.sum(v * v), rel=1e-12)
+    assert system.potential_energy() == pytest.approx(-0.7 * np.sum(x @ [0.5, -9.81]), rel=1e-12)
+    assert system.total_mass() == pytest.approx(0.7 * 50, rel=1e-15)
+    assert system.max_speed() == pytest.approx(np.linalg.norm(v, axis=1).max(), rel=1e-12)

@@ -46,12 +46,6 @@ def write_json(results: list[dict], path: Path) -> None:
     path.write_text(json.dumps(plain({"cases": results}), indent=1) + "\n")
 
 
-def replot(report_json: Path, out_dir: Path) -> None:
-    """Plots again from a written report (no simulation)."""
-    for result in json.loads(report_json.read_text())["cases"]:
-        plot(result, out_dir / f"{result['case']}.png")
-
-
 def plot(result: dict, path: Path) -> None:
     """Front and height against the experiment (with Ritter), or pressure against depth."""
     import matplotlib
