@@ -57,26 +57,31 @@ def force_term(
     if j != i or flip.min() < 0:
         h = model.h[None]
         r = ti.sqrt(r2)
-        gi = state.group[i]
-        gj = state.group[j]
-        rho_j = state.rho[j]
-        rho_i = state.rho[i]
-        p_sum = pressure(model, gi, rho_i) + pressure(model, gj, rho_j)
+        p_sum = state.p[i] + state.p[j]
         if ti.static(model.consistent_pressure):
             # 2 (p_i rho_j / rho_i + p_j rho_i / rho_j): with the 1 / (rho_i rho_j) below,
             # the gradient form 2 (p_i / rho_i^2 + p_j / rho_j^2) of Monaghan (1992)
-            p_sum = 2.0 * (
-                pressure(model, gi, rho_i) * rho_j / rho_i
-                + pressure(model, gj, rho_j) * rho_i / rho_j
-            )
-        mu_ij = 0.5 * (model.mu[gi] + model.mu[gj])
+            rho_i = state.rho[i]
+            rho_j = state.rho[j]
+            p_sum = 2.0 * (state.p[i] * rho_j / rho_i + state.p[j] * rho_i / rho_j)
+        mu_ij = 0.5 * (model.mu[state.group[i]] + model.mu[state.group[j]])
         v_j = flip * state.v[j]  # a real neighbour, or an image with free slip
         if ti.static(model.no_slip):  # noqa: SIM102 (the outer condition is compile-time)
             if flip.min() < 0:
                 v_j = -state.v[j]  # no slip: the image moves against its original
         push = -0.5 * p_sum * grad_w_spiky(x_ij, r, h)
         drag = mu_ij * lap_w_viscosity(r, h) * (v_j - state.v[i])
-        acc += model.mass[gj] / rho_j * (push + drag)
+        acc += state.vol[j] * (push + drag)
+
+
+@ti.func
+def pressure_and_area(state: ti.template(), model: ti.template(), n):
+    """``p_i = k (rho_i - rho_0)`` and ``vol_i = m_i / rho_i`` of every particle, once per
+    step rather than once per pair."""
+    for i in range(n):
+        g = state.group[i]
+        state.p[i] = pressure(model, g, state.rho[i])
+        state.vol[i] = model.mass[g] / state.rho[i]
 
 
 @ti.kernel
@@ -92,7 +97,9 @@ def compute_density(state: ti.template(), model: ti.template(), grid: ti.templat
 def compute_acceleration(
     state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32
 ):
-    """``a_i = (1 / rho_i) sum_j f_ij + g`` for the ``n`` live particles."""
+    """``a_i = (1 / rho_i) sum_j f_ij + g`` for the ``n`` live particles, after each
+    particle's pressure ``p_i`` and area ``m_i / rho_i`` (the densities must be current)."""
+    pressure_and_area(state, model, n)
     for i in range(n):
         f = ti.Vector.zero(float, DIM)
         for_each_neighbour(grid, state, model, i, force_term, f)
@@ -113,6 +120,7 @@ def floor_force(state: ti.template(), model: ti.template(), grid: ti.template(),
     """Force of the mirrored floor on the fluid, ``sum_i m_i / rho_i sum_ghosts f_ij`` (N/m),
     into ``state.vector_sum``."""
     state.vector_sum[None] = ti.Vector.zero(float, DIM)
+    pressure_and_area(state, model, n)
     for i in range(n):
         f = ti.Vector.zero(float, DIM)
         for_each_ghost(grid, state, model, i, floor_force_term, f)

@@ -18,7 +18,9 @@ class ParticleState:
 
     ``x``, ``v``, ``a``: position (m), velocity (m/s), acceleration (m/s^2), vectors of ``DIM``.
     ``rho``: density (kg/m^2). ``group``: index into the :class:`GroupTable` (i32).
-    ``pid``: stable particle id (i32). The ``*_buf`` twins are scratch space for reordering;
+    ``pid``: stable particle id (i32). ``p`` (pressure, Pa m) and ``vol`` (``m / rho``, the
+    particle's area, m^2) are scratch that the acceleration derives from ``rho`` before its
+    pair sum, so they are not reordered. The ``*_buf`` twins are scratch space for reordering;
     ``scratch_i32`` holds per-particle integer results of diagnostics (neighbour counts) and
     ``vector_sum`` (0-D) their vector sums: a kernel's return type is fixed before ``init``
     chooses the float width, so vector results go through a field of the right width.
@@ -30,6 +32,8 @@ class ParticleState:
         self.v = ti.Vector.field(DIM, float)
         self.a = ti.Vector.field(DIM, float)
         self.rho = ti.field(float)
+        self.p = ti.field(float)
+        self.vol = ti.field(float)
         self.group = ti.field(ti.i32)
         self.pid = ti.field(ti.i32)
         self.x_buf = ti.Vector.field(DIM, float)
@@ -42,10 +46,15 @@ class ParticleState:
         self.vector_sum = ti.Vector.field(DIM, float)
         builder = ti.FieldsBuilder()
         builder.place(self.vector_sum)
-        builder.dense(ti.i, self.capacity).place(
-            self.x, self.v, self.a, self.rho, self.group, self.pid
-        )
-        builder.dense(ti.i, self.capacity).place(
+        for per_particle in (
+            self.x,
+            self.v,
+            self.a,
+            self.rho,
+            self.p,
+            self.vol,
+            self.group,
+            self.pid,
             self.x_buf,
             self.v_buf,
             self.a_buf,
@@ -53,7 +62,10 @@ class ParticleState:
             self.group_buf,
             self.pid_buf,
             self.scratch_i32,
-        )
+        ):
+            # one array per field (structure of arrays): a neighbour loop reads a few
+            # fields of many particles, and interleaving them all wastes cache lines
+            builder.dense(ti.i, self.capacity).place(per_particle)
         self._tree = builder.finalize()
 
     def destroy(self) -> None:
@@ -63,7 +75,8 @@ class ParticleState:
     def bytes_per_particle(self) -> int:
         """Memory of all per-particle fields, in bytes per particle of capacity."""
         real = np.dtype(_np_real()).itemsize
-        return 2 * (3 * DIM * real + real + 4 + 4) + 4
+        reordered = 3 * DIM * real + real + 4 + 4  # x v a rho group pid
+        return 2 * reordered + 2 * real + 4  # with their buffers, p vol, scratch_i32
 
 
 @ti.kernel
