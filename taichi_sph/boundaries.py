@@ -34,21 +34,27 @@ def reflect(x, v, axis: ti.template(), b, d, dt):
     return x_new, v_new
 
 
+@ti.func
+def collide_one(state: ti.template(), model: ti.template(), i, restitution, dt):
+    """Keep particle ``i`` inside the box ``model.lower``-``model.upper`` (m)."""
+    lower = model.lower[None]
+    upper = model.upper[None]
+    x = state.x[i]
+    v = state.v[i]
+    for _ in ti.static(range(MAX_REFLECTION_PASSES)):
+        for axis in ti.static(range(DIM)):
+            if x[axis] < lower[axis]:
+                x, v = reflect(x, v, axis, lower[axis], restitution, dt)
+            elif x[axis] > upper[axis]:
+                x, v = reflect(x, v, axis, upper[axis], restitution, dt)
+    state.x[i] = ti.max(lower, ti.min(upper, x))
+    state.v[i] = v
+
+
 @ti.kernel
 def collide_walls(
     state: ti.template(), model: ti.template(), n: ti.i32, restitution: float, dt: float
 ):
-    """Keep the ``n`` live particles inside the box ``model.lower``-``model.upper`` (m)."""
-    lower = model.lower[None]
-    upper = model.upper[None]
+    """Phase 4 alone: :func:`collide_one` for the ``n`` live particles."""
     for i in range(n):
-        x = state.x[i]
-        v = state.v[i]
-        for _ in ti.static(range(MAX_REFLECTION_PASSES)):
-            for axis in ti.static(range(DIM)):
-                if x[axis] < lower[axis]:
-                    x, v = reflect(x, v, axis, lower[axis], restitution, dt)
-                elif x[axis] > upper[axis]:
-                    x, v = reflect(x, v, axis, upper[axis], restitution, dt)
-        state.x[i] = ti.max(lower, ti.min(upper, x))
-        state.v[i] = v
+        collide_one(state, model, i, restitution, dt)

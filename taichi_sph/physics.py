@@ -75,35 +75,56 @@ def force_term(
 
 
 @ti.func
+def derive_pressure_and_area(state: ti.template(), model: ti.template(), i):
+    """``p_i = k (rho_i - rho_0)`` and ``vol_i = m_i / rho_i``: once per particle and step,
+    not once per pair."""
+    g = state.group[i]
+    state.p[i] = pressure(model, g, state.rho[i])
+    state.vol[i] = model.mass[g] / state.rho[i]
+
+
+@ti.func
 def pressure_and_area(state: ti.template(), model: ti.template(), n):
-    """``p_i = k (rho_i - rho_0)`` and ``vol_i = m_i / rho_i`` of every particle, once per
-    step rather than once per pair."""
+    """:func:`derive_pressure_and_area` for the ``n`` live particles (when ``rho`` may have
+    been set other than by :func:`density_loop`)."""
     for i in range(n):
-        g = state.group[i]
-        state.p[i] = pressure(model, g, state.rho[i])
-        state.vol[i] = model.mass[g] / state.rho[i]
+        derive_pressure_and_area(state, model, i)
 
 
-@ti.kernel
-def compute_density(state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32):
-    """``rho_i`` for the ``n`` live particles (the hash must be current)."""
+@ti.func
+def density_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n):
+    """``rho_i`` for the ``n`` live particles (the hash must be current), with the pressure
+    and area that the acceleration derives from it (:func:`pressure_and_area`)."""
     for i in range(n):
         rho = ti.cast(0.0, float)
         for_each_neighbour(grid, state, model, i, density_term, rho)
         state.rho[i] = rho
+        derive_pressure_and_area(state, model, i)
+
+
+@ti.func
+def acceleration_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n):
+    """``a_i = (1 / rho_i) sum_j f_ij + g`` for the ``n`` live particles (densities,
+    pressures and areas must be current)."""
+    for i in range(n):
+        f = ti.Vector.zero(float, DIM)
+        for_each_neighbour(grid, state, model, i, force_term, f)
+        state.a[i] = f / state.rho[i] + model.gravity[None]
+
+
+@ti.kernel
+def compute_density(state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32):
+    """Phase 1 alone: :func:`density_loop`."""
+    density_loop(state, model, grid, n)
 
 
 @ti.kernel
 def compute_acceleration(
     state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32
 ):
-    """``a_i = (1 / rho_i) sum_j f_ij + g`` for the ``n`` live particles, after each
-    particle's pressure ``p_i`` and area ``m_i / rho_i`` (the densities must be current)."""
+    """Phase 2 alone: :func:`acceleration_loop`, after the pressures and areas."""
     pressure_and_area(state, model, n)
-    for i in range(n):
-        f = ti.Vector.zero(float, DIM)
-        for_each_neighbour(grid, state, model, i, force_term, f)
-        state.a[i] = f / state.rho[i] + model.gravity[None]
+    acceleration_loop(state, model, grid, n)
 
 
 @ti.func

@@ -15,14 +15,14 @@ counted twice. There is no per-cell capacity: a bucket holds any number of parti
 
 Rebuild (every step): count particles per bucket with atomics, exclusive prefix sum, scatter,
 sort each bucket by stable particle id (so results do not depend on thread timing), then
-reorder all particle data by bucket (:func:`taichi_sph.state.permute`) for memory locality.
+reorder all particle data by bucket (:func:`taichi_sph.state.gather_slot`) for memory locality.
 """
 
 import math
 
 import taichi as ti
 
-from .state import DIM, ParticleState, permute
+from .state import DIM, ParticleState, adopt_buffers, gather_slot
 
 MIN_TABLE_SIZE = 16
 """Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
@@ -95,18 +95,30 @@ class SpatialHash:
 
     def rebuild(self, state: ParticleState, n: int) -> None:
         """Sort the ``n`` live particles of ``state`` by bucket and reorder their data."""
-        if n == 0:
-            return
-        _count_particles(self, state, n)
-        _exclusive_scan(self)
-        _scatter(self, n)
-        _sort_buckets_by_id(self, state)
-        permute(state, self.order, n)
+        if n > 0:
+            _rebuild(self, state, n)
+
+
+@ti.func
+def rebuild_hash(grid: ti.template(), state: ti.template(), n):
+    """The rebuild as a sequence of parallel loops, for kernels to include (one launch):
+    count per bucket, exclusive prefix sum, scatter, sort each bucket by id and gather its
+    particles into the buffers, adopt the buffers."""
+    _count_particles(grid, state, n)
+    _exclusive_scan(grid)
+    _scatter(grid, n)
+    _sort_and_gather(grid, state)
+    adopt_buffers(state, n)
 
 
 @ti.kernel
-def _count_particles(grid: ti.template(), state: ti.template(), n: ti.i32):
-    for b in grid.count:
+def _rebuild(grid: ti.template(), state: ti.template(), n: ti.i32):
+    rebuild_hash(grid, state, n)
+
+
+@ti.func
+def _count_particles(grid: ti.template(), state: ti.template(), n):
+    for b in range(grid.table_size):
         grid.count[b] = 0
     for i in range(n):
         b = grid.bucket_of(grid.cell_of(state.x[i]))
@@ -114,7 +126,7 @@ def _count_particles(grid: ti.template(), state: ti.template(), n: ti.i32):
         grid.rank[i] = ti.atomic_add(grid.count[b], 1)
 
 
-@ti.kernel
+@ti.func
 def _exclusive_scan(grid: ti.template()):
     """``start[b] = sum(count[:b])`` in three passes: per chunk, over chunks, add offsets."""
     for c in range(grid.n_chunks):
@@ -133,18 +145,20 @@ def _exclusive_scan(grid: ti.template()):
             grid.start[k] += grid.chunk_sum[c - 1]
 
 
-@ti.kernel
-def _scatter(grid: ti.template(), n: ti.i32):
+@ti.func
+def _scatter(grid: ti.template(), n):
     for i in range(n):
         grid.order[grid.start[grid.bucket[i]] + grid.rank[i]] = i
 
 
-@ti.kernel
-def _sort_buckets_by_id(grid: ti.template(), state: ti.template()):
-    """Insertion-sort each bucket's slots by stable id (buckets hold a handful of particles)."""
+@ti.func
+def _sort_and_gather(grid: ti.template(), state: ti.template()):
+    """Insertion-sort each bucket's slots by stable id (buckets hold a handful of particles),
+    then copy its particles into their new slots of the buffers."""
     for b in range(grid.table_size):
         first = grid.start[b]
-        for k in range(first + 1, first + grid.count[b]):
+        end = first + grid.count[b]
+        for k in range(first + 1, end):
             moving = grid.order[k]
             key = state.pid[moving]
             m = k
@@ -152,6 +166,8 @@ def _sort_buckets_by_id(grid: ti.template(), state: ti.template()):
                 grid.order[m] = grid.order[m - 1]
                 m -= 1
             grid.order[m] = moving
+        for k in range(first, end):
+            gather_slot(state, k, grid.order[k])
 
 
 @ti.func
@@ -302,4 +318,4 @@ def for_each_neighbour(
         for_each_ghost(grid, state, model, i, task, acc)
 
 
-__all__ = ["SpatialHash", "for_each_ghost", "for_each_neighbour"]
+__all__ = ["SpatialHash", "for_each_ghost", "for_each_neighbour", "rebuild_hash"]

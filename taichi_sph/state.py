@@ -79,17 +79,20 @@ class ParticleState:
         return 2 * reordered + 2 * real + 4  # with their buffers, p vol, scratch_i32
 
 
-@ti.kernel
-def permute(state: ti.template(), order: ti.template(), n: ti.i32):
-    """Reorder particles so that new entry ``k`` is old entry ``order[k]`` (a permutation)."""
-    for k in range(n):
-        old = order[k]
-        state.x_buf[k] = state.x[old]
-        state.v_buf[k] = state.v[old]
-        state.a_buf[k] = state.a[old]
-        state.rho_buf[k] = state.rho[old]
-        state.group_buf[k] = state.group[old]
-        state.pid_buf[k] = state.pid[old]
+@ti.func
+def gather_slot(state: ti.template(), k, old):
+    """First half of a reordering: copy entry ``old`` into slot ``k`` of the buffers."""
+    state.x_buf[k] = state.x[old]
+    state.v_buf[k] = state.v[old]
+    state.a_buf[k] = state.a[old]
+    state.rho_buf[k] = state.rho[old]
+    state.group_buf[k] = state.group[old]
+    state.pid_buf[k] = state.pid[old]
+
+
+@ti.func
+def adopt_buffers(state: ti.template(), n):
+    """Second half of a reordering: the buffers' first ``n`` entries become the live ones."""
     for k in range(n):
         state.x[k] = state.x_buf[k]
         state.v[k] = state.v_buf[k]

@@ -9,12 +9,13 @@ import numpy as np
 
 from . import diagnostics, runtime
 from .boundaries import collide_walls
-from .integrate import drift, kick
+from .integrate import symplectic_euler
 from .liquid import Liquid, LiquidGroup
 from .masses import fit_masses
 from .physics import compute_acceleration, compute_density, floor_force
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
+from .stepper import fused_step
 from .timestep import StepLimit, max_speed, stable_step
 
 WALL_MODELS = ("reflect", "mirror", "mirror_no_slip")
@@ -250,8 +251,7 @@ class ParticleSystem:
         """Phase 3: ``v += a dt``, then ``x += v dt`` with the new velocity."""
         self._ensure_ready()
         if self._n:
-            kick(self._state, self._n, float(dt))
-            drift(self._state, self._n, float(dt))
+            symplectic_euler(self._state, self._n, float(dt))
         self._hash_current = False
 
     def wall_collision(self, dt: float) -> None:
@@ -262,11 +262,20 @@ class ParticleSystem:
         self._hash_current = False
 
     def step(self, dt: float) -> None:
-        """One time step of ``dt`` seconds: the four phases in the method's order."""
-        self.compute_density()
-        self.compute_acceleration()
-        self.symplectic_euler(dt)
-        self.wall_collision(dt)
+        """One time step of ``dt`` seconds: the four phases in the method's order, in one
+        kernel launch (:func:`~taichi_sph.stepper.fused_step`; the same results as calling
+        the four phase methods in turn)."""
+        self._ensure_ready()
+        if self._n:
+            fused_step(
+                self._state,
+                self._model,
+                self._hash,
+                self._n,
+                float(dt),
+                self.wall_restitution,
+            )
+        self._hash_current = False
 
     # -- reading the state ------------------------------------------------------------------
 
