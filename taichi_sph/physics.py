@@ -39,7 +39,7 @@ def density_term(
     state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
 ):
     """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``."""
-    acc += model.mass[state.group[j]] * w_poly6(r2, model.h[None])
+    acc += model.mass[model.group_of(state, j)] * w_poly6(r2, model.h[None])
 
 
 @ti.func
@@ -64,7 +64,7 @@ def force_term(
             rho_i = state.rho[i]
             rho_j = state.rho[j]
             p_sum = 2.0 * (state.p[i] * rho_j / rho_i + state.p[j] * rho_i / rho_j)
-        mu_ij = 0.5 * (model.mu[state.group[i]] + model.mu[state.group[j]])
+        mu_ij = 0.5 * (model.mu[model.group_of(state, i)] + model.mu[model.group_of(state, j)])
         v_j = flip * state.v[j]  # a real neighbour, or an image with free slip
         if ti.static(model.no_slip):  # noqa: SIM102 (the outer condition is compile-time)
             if flip.min() < 0:
