@@ -2,9 +2,10 @@
 
 Each size scales the ``dam_break`` scene's particle spacing (and ``h`` with it, keeping the
 scene's ``h / spacing``) so that the column holds about N particles, runs warm-up steps (the
-first of which compiles the kernels), then times ``--steps`` full steps ``--repeats`` times
-and reports the median, with the split of one step between its phases, each timed alone
-with a device synchronisation after it.
+first of which compiles the kernels), then times ``--steps`` full steps ``--repeats`` times,
+going round the sizes in turn, and reports the median, with the split of one step between its
+phases, each timed alone with a device synchronisation after it (the full step runs them as
+one kernel, :func:`taichi_sph.stepper.fused_step`, so the split is of the separate phases).
 """
 
 import argparse
@@ -34,7 +35,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--arch", choices=ARCH_CHOICES, default="cpu")
     p.add_argument("--sizes", default="10000,40000,160000,640000", metavar="N[,N...]")
     p.add_argument("--steps", type=int, default=50, help="timed steps per repeat")
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--precision", choices=["f32", "f64"], default="f32")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the table as JSON")
     return p
@@ -62,41 +63,66 @@ def _timed(fn) -> float:
     return time.perf_counter() - start
 
 
-def measure(n_particles: int, steps: int, repeats: int) -> dict:
-    """Figures for one size."""
-    from .scenes import build_system
+class _Size:
+    """One benchmark size: its system, built and warmed up, and the times taken so far."""
 
-    system = build_system(scene_for(n_particles))
-    dt = system.stable_step().dt
-    compile_time = _timed(lambda: system.step(dt))
-    for _ in range(WARMUP_STEPS):
-        system.step(dt)
-    neighbours = float(np.mean(system.neighbour_counts()) + 1.0)  # the particle itself too
+    def __init__(self, n_particles: int):
+        from .scenes import build_system
 
-    def run_steps():
-        for _ in range(steps):
-            system.step(dt)
+        self.system = build_system(scene_for(n_particles))
+        self.dt = self.system.stable_step().dt
+        self.compile_time = _timed(lambda: self.system.step(self.dt))
+        for _ in range(WARMUP_STEPS):
+            self.system.step(self.dt)
+        self.totals: list[float] = []
+        self.phases: dict[str, list[float]] = {name: [] for name in PHASES}
 
-    totals = [_timed(run_steps) / steps for _ in range(repeats)]
-    phases = {name: [] for name in PHASES}
+    def time_steps(self, steps: int) -> None:
+        def run_steps():
+            for _ in range(steps):
+                self.system.step(self.dt)
+
+        self.totals.append(_timed(run_steps) / steps)
+
+    def time_phases(self) -> None:
+        s, dt = self.system, self.dt
+        # the steps just timed left the hash stale, so its rebuild is timed in full
+        for name, phase in (
+            ("hash", s.rebuild_hash),
+            ("density", s.compute_density),
+            ("acceleration", s.compute_acceleration),
+            ("integration", lambda: s.symplectic_euler(dt)),
+            ("walls", lambda: s.wall_collision(dt)),
+        ):
+            self.phases[name].append(_timed(phase))
+
+    def row(self) -> dict:
+        s = self.system
+        step_time = statistics.median(self.totals)
+        return {
+            "particles": s.n_particles,
+            "neighbours": float(np.mean(s.neighbour_counts()) + 1.0),  # the particle too
+            "step_time": step_time,
+            "particle_steps_per_second": s.n_particles / step_time,
+            "phase_time": {k: statistics.median(v) for k, v in self.phases.items()},
+            "bytes_per_particle": s.bytes_per_particle(),
+            "compile_time": self.compile_time,
+            "repeats": self.totals,
+        }
+
+
+def measure_all(sizes: list[int], steps: int, repeats: int) -> list[dict]:
+    """Figures for every size. The repeats go round the sizes in turn, so that a burst of
+    load on a shared machine falls on all sizes alike rather than on one."""
+    runs = []
+    for n in sizes:
+        runs.append(_Size(n))
+        print(f"bench: N = {runs[-1].system.n_particles} built and compiled", flush=True)
     for _ in range(repeats):
-        phases["hash"].append(_timed(system.rebuild_hash))
-        phases["density"].append(_timed(system.compute_density))
-        phases["acceleration"].append(_timed(system.compute_acceleration))
-        phases["integration"].append(_timed(lambda: system.symplectic_euler(dt)))
-        phases["walls"].append(_timed(lambda: system.wall_collision(dt)))
-    step_time = statistics.median(totals)
-    n = system.n_particles
-    return {
-        "particles": n,
-        "neighbours": neighbours,
-        "step_time": step_time,
-        "particle_steps_per_second": n / step_time,
-        "phase_time": {k: statistics.median(v) for k, v in phases.items()},
-        "bytes_per_particle": system.bytes_per_particle(),
-        "compile_time": compile_time,
-        "repeats": totals,
-    }
+        for run in runs:
+            run.time_steps(steps)
+            run.time_phases()
+    return [run.row() for run in runs]
 
 
 def table(rows: list[dict]) -> str:
@@ -135,10 +161,7 @@ def main(argv: list[str]) -> int:
         rt = init(args.arch, args.precision)
     except RuntimeSetupError as exc:
         return fail(str(exc))
-    rows = []
-    for n in sizes:
-        rows.append(measure(n, args.steps, args.repeats))
-        print(f"bench: N = {rows[-1]['particles']} done", flush=True)
+    rows = measure_all(sizes, args.steps, args.repeats)
     print(
         f"taichi_sph {__version__} on {rt.arch} ({rt.precision}), dam_break step, "
         f"median of {args.repeats} x {args.steps} steps"

@@ -13,9 +13,12 @@ cells may share a bucket; the visitor then skips buckets already visited, and th
 ``r < h`` rejects particles of the far cells that share a bucket, so no pair is missed or
 counted twice. There is no per-cell capacity: a bucket holds any number of particles.
 
-Rebuild (every step): count particles per bucket with atomics, exclusive prefix sum, scatter,
-sort each bucket by stable particle id (so results do not depend on thread timing), then
-reorder all particle data by bucket (:func:`taichi_sph.state.gather_slot`) for memory locality.
+Rebuild (every step, one kernel launch or part of one): count particles per bucket with
+atomics, exclusive prefix sum (which also clears the counts for the next rebuild: bucket ``b``
+ends where ``b + 1`` starts), scatter, sort each bucket by stable particle id (so results do
+not depend on thread timing), then reorder all particle data by bucket
+(:func:`taichi_sph.state.gather_slot`) for memory locality. Each of those is one parallel
+loop, and every loop ends in a wait for all threads, so the rebuild has as few as it can.
 """
 
 import math
@@ -39,8 +42,10 @@ def _next_pow2(n: int) -> int:
 class SpatialHash:
     """Bucketed cell list over the domain ``lower``-``upper`` (m) for up to ``capacity`` particles.
 
-    Fields: ``count[b]``, ``start[b]`` (particles per bucket and the first sorted slot of bucket
-    ``b``), and per particle ``bucket``, ``rank`` (slot within its bucket) and ``order``
+    Fields: ``count[b]`` (particles per bucket while counting; zero between rebuilds),
+    ``start[b]`` (the first sorted slot of bucket ``b``; ``start[table_size]`` is the number of
+    particles, so bucket ``b`` is the slots ``start[b] .. start[b + 1] - 1``), ``chunk_sum``
+    (scan scratch), and per particle ``bucket``, ``rank`` (slot within its bucket) and ``order``
     (the old index of the particle that goes to each sorted slot).
     """
 
@@ -68,8 +73,9 @@ class SpatialHash:
         self.rank = ti.field(ti.i32)
         self.order = ti.field(ti.i32)
         builder = ti.FieldsBuilder()
-        builder.dense(ti.i, self.table_size).place(self.count, self.start)
-        builder.dense(ti.i, self.n_chunks).place(self.chunk_sum)
+        builder.dense(ti.i, self.table_size).place(self.count)
+        builder.dense(ti.i, self.table_size + 1).place(self.start)
+        builder.dense(ti.i, self.n_chunks + 1).place(self.chunk_sum)
         builder.dense(ti.i, self.capacity).place(self.bucket, self.rank, self.order)
         self._tree = builder.finalize()
 
@@ -79,7 +85,7 @@ class SpatialHash:
 
     def bytes_per_particle(self) -> float:
         """Hash memory in bytes per particle of capacity."""
-        total = 4 * (2 * self.table_size + self.n_chunks + 3 * self.capacity)
+        total = 4 * (2 * self.table_size + 1 + self.n_chunks + 3 * self.capacity)
         return total / max(1, self.capacity)
 
     @ti.func
@@ -118,8 +124,6 @@ def _rebuild(grid: ti.template(), state: ti.template(), n: ti.i32):
 
 @ti.func
 def _count_particles(grid: ti.template(), state: ti.template(), n):
-    for b in range(grid.table_size):
-        grid.count[b] = 0
     for i in range(n):
         b = grid.bucket_of(grid.cell_of(state.x[i]))
         grid.bucket[i] = b
@@ -128,21 +132,23 @@ def _count_particles(grid: ti.template(), state: ti.template(), n):
 
 @ti.func
 def _exclusive_scan(grid: ti.template()):
-    """``start[b] = sum(count[:b])`` in three passes: per chunk, over chunks, add offsets."""
+    """``start[b] = sum(count[:b])``: a scan within each chunk of buckets (parallel over
+    chunks), a serial scan of the chunk sums (about the square root of the table's size),
+    then each bucket adds its chunk's offset and clears its count for the next rebuild."""
     for c in range(grid.n_chunks):
         running = 0
         for k in range(c * grid.chunk, (c + 1) * grid.chunk):
             grid.start[k] = running
             running += grid.count[k]
-        grid.chunk_sum[c] = running
+        grid.chunk_sum[c + 1] = running
     ti.loop_config(serialize=True)
-    for c in range(grid.n_chunks):
-        if c > 0:
-            grid.chunk_sum[c] += grid.chunk_sum[c - 1]
+    for c in range(1, grid.n_chunks + 1):
+        grid.chunk_sum[c] += grid.chunk_sum[c - 1]
+        if c == grid.n_chunks:
+            grid.start[grid.table_size] = grid.chunk_sum[c]  # = n
     for k in range(grid.table_size):
-        c = k // grid.chunk
-        if c > 0:
-            grid.start[k] += grid.chunk_sum[c - 1]
+        grid.start[k] += grid.chunk_sum[k // grid.chunk]
+        grid.count[k] = 0
 
 
 @ti.func
@@ -157,7 +163,7 @@ def _sort_and_gather(grid: ti.template(), state: ti.template()):
     then copy its particles into their new slots of the buffers."""
     for b in range(grid.table_size):
         first = grid.start[b]
-        end = first + grid.count[b]
+        end = grid.start[b + 1]
         for k in range(first + 1, end):
             moving = grid.order[k]
             key = state.pid[moving]
@@ -216,7 +222,7 @@ def _visit_around(
         for dy in ti.static(range(-1, 2)):
             first = grid.bucket_of(c + ti.Vector([-1, dy]))
             last = first + 2
-            end = grid.start[last] + grid.count[last]
+            end = grid.start[last + 1]
             _visit_run(
                 state, model, i, xi, h2, grid.start[first], end, flip, offset, ghost, task, acc
             )
@@ -238,7 +244,7 @@ def _visit_around(
                     xi,
                     h2,
                     first,
-                    first + grid.count[b],
+                    grid.start[b + 1],
                     flip,
                     offset,
                     ghost,
