@@ -141,11 +141,12 @@ def _exclusive_scan(grid: ti.template()):
             grid.start[k] = running
             running += grid.count[k]
         grid.chunk_sum[c + 1] = running
-    ti.loop_config(serialize=True)
-    for c in range(1, grid.n_chunks + 1):
-        grid.chunk_sum[c] += grid.chunk_sum[c - 1]
-        if c == grid.n_chunks:
-            grid.start[grid.table_size] = grid.chunk_sum[c]  # = n
+    for _ in range(1):  # one thread; the running sum stays in a register
+        running = 0
+        for c in range(1, grid.n_chunks + 1):
+            running += grid.chunk_sum[c]
+            grid.chunk_sum[c] = running
+        grid.start[grid.table_size] = running  # = n
     for k in range(grid.table_size):
         grid.start[k] += grid.chunk_sum[k // grid.chunk]
         grid.count[k] = 0
