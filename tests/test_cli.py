@@ -50,6 +50,7 @@ def run_cli(*args):
     return cli.main([str(a) for a in args] + ["--arch", runtime.default_arch()])
 
 
+@pytest.mark.video
 def test_run_writes_video_config_and_manifest(tiny, tmp_path):
     out = tmp_path / "out"
     assert run_cli(tiny, "--out", out, "--frames", "3", "--quiet") == 0
@@ -67,6 +68,7 @@ def test_run_writes_video_config_and_manifest(tiny, tmp_path):
         assert manifest["versions"][key]
 
 
+@pytest.mark.video
 def test_duration_and_set_overrides(tiny, tmp_path):
     out = tmp_path / "o"
     assert (
@@ -75,6 +77,7 @@ def test_duration_and_set_overrides(tiny, tmp_path):
     assert len(frames_in(out / "tiny.mp4")) == 3  # t = 0, 0.05, 0.1
 
 
+@pytest.mark.video
 def test_unstable_run_stops_and_keeps_its_video(tiny, tmp_path, capsys):
     out = tmp_path / "u"
     code = run_cli(
@@ -94,6 +97,7 @@ def test_unstable_run_stops_and_keeps_its_video(tiny, tmp_path, capsys):
     assert "stopped:" in capsys.readouterr().err
 
 
+@pytest.mark.video
 def test_interrupted_run_leaves_playable_video(tiny, tmp_path, monkeypatch):
     calls = {"n": 0}
     real_step = ParticleSystem.step

@@ -137,6 +137,26 @@ def test_runs_are_reproducible_bit_for_bit(ti_f32):
     np.testing.assert_array_equal(results[0], results[1])
 
 
+@pytest.mark.parametrize("wall_model", ["reflect", "mirror"])
+def test_fused_step_equals_the_four_phases_bit_for_bit(precision, wall_model):
+    """``step`` runs the phases as one kernel; calling them one by one must give the same
+    particles exactly, hash rebuild included."""
+    results = []
+    for fused in (True, False):
+        _, system, stepping = small_dam_break([f'simulation.wall_model="{wall_model}"'])
+        for _ in range(60):
+            if fused:
+                system.step(stepping.dt)
+            else:
+                system.compute_density()
+                system.compute_acceleration()
+                system.symplectic_euler(stepping.dt)
+                system.wall_collision(stepping.dt)
+        results.append((system.positions(), system.velocities(), system.densities()))
+    for fused, phased in zip(*results, strict=True):
+        np.testing.assert_array_equal(fused, phased)
+
+
 def test_auto_step_respects_the_stable_limit(ti_f32):
     scene, system, stepping = small_dam_break()
     assert stepping.dt <= system.stable_step().dt

@@ -72,6 +72,7 @@ def test_fast_particles_are_drawn_lighter(ti_f32):
     assert centre_fast[1] > 150  # lightened towards white
 
 
+@pytest.mark.video
 def test_three_frame_mp4_decodes_with_size_and_count(tmp_path):
     path = tmp_path / "clip.mp4"
     colours = [parse_colour(c) for c in ("#ff0000", "#00ff00", "#0000ff")]
@@ -85,6 +86,7 @@ def test_three_frame_mp4_decodes_with_size_and_count(tmp_path):
         assert np.abs(frame.reshape(-1, 3).mean(0) - np.array(rgb) * 255).max() < 20
 
 
+@pytest.mark.video
 @pytest.mark.parametrize("size", [(64, 48)])
 def test_writer_closes_on_error_and_leaves_a_playable_file(tmp_path, size):
     path = tmp_path / "broken.mp4"
