@@ -136,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"wrote {report.video} ({report.frames} frames, {report.steps} steps, "
                 f"{report.simulated_time:.2f} s simulated in {report.wall_time:.1f} s)"
             )
+            if report.layering is not None:
+                print(f"layers at the end: {report.layering.describe()}")
         return EXIT_OK
     print(
         f"stopped: {report.reason}; wrote {report.video} ({report.frames} frames) and "

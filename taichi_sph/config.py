@@ -74,13 +74,19 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class ShapeConfig:
-    """A region filled with a square lattice of particles: a box or a disc."""
+    """A region filled with a square lattice of particles: a box, a disc or a polygon.
 
-    kind: Literal["box", "disc", "column"] = "box"  # column: the [column] table's box
+    Shapes are filled in order (the liquids in turn, each liquid's shapes in turn) and a shape
+    replaces the particles of earlier shapes inside it, so a disc of oil in a box of water
+    displaces the water instead of overlapping it.
+    """
+
+    kind: Literal["box", "disc", "column", "polygon"] = "box"  # column: the [column] box
     lower: Vec2 | None = None  # m, box lower-left corner
     upper: Vec2 | None = None  # m, box upper-right corner
     centre: Vec2 | None = None  # m, disc centre
     radius: float | None = field(default=None, metadata=_positive("disc radius (m)"))
+    vertices: tuple[Vec2, ...] | None = None  # m, polygon corners in order (either sense)
     velocity: Vec2 = (0.0, 0.0)  # m/s, initial velocity of the shape's particles
 
 

@@ -209,6 +209,8 @@ def _check_shape(shape, lo, hi, label: str, key: str) -> None:
         if not (c > a and d > b):
             raise ConfigError(label, f"{key}.upper", "must exceed lower on both axes", [c, d])
         corners = ((a, b), (c, d))
+    elif shape.kind == "polygon":
+        corners = _check_polygon(shape.vertices, label, f"{key}.vertices")
     else:
         if shape.centre is None or shape.radius is None:
             raise ConfigError(
@@ -223,3 +225,18 @@ def _check_shape(shape, lo, hi, label: str, key: str) -> None:
             raise ConfigError(label, key, f"fluid outside the domain {list(lo)}-{list(hi)}", [x, y])
     if not all(math.isfinite(v) for v in shape.velocity):
         raise ConfigError(label, f"{key}.velocity", "must be finite", list(shape.velocity))
+
+
+def _check_polygon(vertices, label: str, key: str) -> tuple:
+    """A simple polygon of at least three corners with an area; returns its corners."""
+    from .geometry import polygon_area, polygon_is_simple
+
+    if vertices is None:
+        raise ConfigError(label, key, "is required for a polygon")
+    if len(vertices) < 3:
+        raise ConfigError(label, key, "needs at least 3 corners", [list(v) for v in vertices])
+    if not polygon_is_simple(vertices):
+        raise ConfigError(label, key, "must not cross itself", [list(v) for v in vertices])
+    if polygon_area(vertices) == 0.0:
+        raise ConfigError(label, key, "encloses no area", [list(v) for v in vertices])
+    return tuple(vertices)

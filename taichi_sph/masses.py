@@ -10,7 +10,7 @@ def fit_masses(
 ) -> np.ndarray:
     """Masses (G,) minimising ``sum_i (rho_i - rho0_{g(i)})^2`` with ``rho_i = sum_g m_g S_ig``.
 
-    ``unit_density`` is ``S`` (N, G): the density group ``g`` gives particle ``i`` at unit
+    ``unit_density`` is ``S`` (N, G): particle ``i``'s density per unit of group ``g``'s
     mass. ``masses`` (G,) holds the given masses and NaN where one is to be fitted; groups
     without particles keep NaN. Raises ``ValueError`` when a fitted mass is not positive.
     """

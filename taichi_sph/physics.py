@@ -11,20 +11,32 @@ Acceleration, with ``q_ij = r_ij / h``, ``p = k (rho - rho_0)`` per group::
            [15 (p_i + p_j) (1 - q_ij) / q_ij x_ij - 40 mu_ij v_ij]
 
 With one group ``p_i + p_j = k (rho_i + rho_j - 2 rho_0)`` and ``mu_ij = mu``: the method's
-equation term by term. It is computed through the smoothing functions it is made of
+equation term by term.
+
+Several groups (liquids of different reference densities) use the number-density form of
+Solenthaler & Pajarola (2008, "Density contrast SPH interfaces"): a particle's density is its
+own mass times its number density, ``rho_i = m_i delta_i`` with
+``delta_i = 4 / (pi h^8) sum_j (h^2 - r_ij^2)^3``, so a light particle beside heavy ones is
+not counted as compressed; the area ``m_j / rho_j`` in ``f_ij`` is then ``1 / delta_j``, the
+same for every liquid. Between groups the viscosity is the harmonic mean
+``mu_ij = 2 mu_i mu_j / (mu_i + mu_j)`` (the series rule of Morris, Fox & Zhu 1997; zero if
+either liquid is inviscid). With one group both reduce to the method's equations exactly (the
+code takes the one-group branch at compile time, so results are bit for bit those of the
+single-liquid method). It is computed through the smoothing functions it is made of
 (:mod:`taichi_sph.smoothing`)::
 
     f_ij = m_j / rho_j [ -(p_i + p_j) / 2 grad W_spiky(x_ij) + mu_ij lap W_visc(r_ij) v_ji ]
 
 since ``grad W_spiky = -30 / (pi h^5) (h - r)^2 x_ij / r`` and
 ``lap W_visc = 40 / (pi h^5) (h - r)``; the pressure part is zero for coincident particles.
-Between groups ``mu_ij`` is the arithmetic mean of the two viscosities.
 
 The method's ``(p_i + p_j)`` (Mueller's ``(p_i + p_j) / 2`` symmetrisation) is half of a
 pressure gradient: on a regular lattice a linear pressure gives ``0.5 M grad p / rho`` with
 ``M`` the discrete moment of the spiky gradient (0.876 at ``h = 2.1`` spacings). The opt-in
 ``consistent`` pressure term replaces it with ``2 (p_i rho_j / rho_i + p_j rho_i / rho_j)``,
-i.e. the usual ``p_i / rho_i^2 + p_j / rho_j^2`` form, which gives ``M grad p / rho``.
+i.e. the usual ``p_i / rho_i^2 + p_j / rho_j^2`` form, which gives ``M grad p / rho``; with
+several groups it is ``2 (p_i delta_j / delta_i + p_j delta_i / delta_j)``, Solenthaler and
+Pajarola's ``p_i / delta_i^2 + p_j / delta_j^2``.
 """
 
 import taichi as ti
@@ -38,8 +50,25 @@ from .state import DIM
 def density_term(
     state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
 ):
-    """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``."""
-    acc += model.mass[model.group_of(state, j)] * w_poly6(r2, model.h[None])
+    """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``; with several groups
+    ``W_poly6(r_ij)``, a share of the number density ``delta_i`` (see :func:`density_loop`)."""
+    if ti.static(model.n_groups > 1):
+        acc += w_poly6(r2, model.h[None])
+    else:
+        acc += model.mass[0] * w_poly6(r2, model.h[None])
+
+
+@ti.func
+def viscosity_between(model: ti.template(), state: ti.template(), i, j):
+    """``mu_ij``: the group's ``mu``, or the harmonic mean of two groups' viscosities."""
+    mu_ij = model.mu[0]
+    if ti.static(model.n_groups > 1):
+        mu_i = model.mu[state.group[i]]
+        mu_j = model.mu[state.group[j]]
+        mu_ij = 0.0
+        if mu_i + mu_j > 0:
+            mu_ij = 2.0 * mu_i * mu_j / (mu_i + mu_j)
+    return mu_ij
 
 
 @ti.func
@@ -61,10 +90,15 @@ def force_term(
         if ti.static(model.consistent_pressure):
             # 2 (p_i rho_j / rho_i + p_j rho_i / rho_j): with the 1 / (rho_i rho_j) below,
             # the gradient form 2 (p_i / rho_i^2 + p_j / rho_j^2) of Monaghan (1992)
-            rho_i = state.rho[i]
-            rho_j = state.rho[j]
-            p_sum = 2.0 * (state.p[i] * rho_j / rho_i + state.p[j] * rho_i / rho_j)
-        mu_ij = 0.5 * (model.mu[model.group_of(state, i)] + model.mu[model.group_of(state, j)])
+            if ti.static(model.n_groups > 1):  # delta_j / delta_i = vol_i / vol_j
+                vol_i = state.vol[i]
+                vol_j = state.vol[j]
+                p_sum = 2.0 * (state.p[i] * vol_i / vol_j + state.p[j] * vol_j / vol_i)
+            else:
+                rho_i = state.rho[i]
+                rho_j = state.rho[j]
+                p_sum = 2.0 * (state.p[i] * rho_j / rho_i + state.p[j] * rho_i / rho_j)
+        mu_ij = viscosity_between(model, state, i, j)
         v_j = flip * state.v[j]  # a real neighbour, or an image with free slip
         if ti.static(model.no_slip):  # noqa: SIM102 (the outer condition is compile-time)
             if flip.min() < 0:
@@ -94,10 +128,13 @@ def pressure_and_area(state: ti.template(), model: ti.template(), n):
 @ti.func
 def density_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n):
     """``rho_i`` for the ``n`` live particles (the hash must be current), with the pressure
-    and area that the acceleration derives from it (:func:`pressure_and_area`)."""
+    and area that the acceleration derives from it (:func:`pressure_and_area`). With several
+    groups the pair sum is the number density and ``rho_i = m_i delta_i``."""
     for i in range(n):
         rho = ti.cast(0.0, float)
         for_each_neighbour(grid, state, model, i, density_term, rho)
+        if ti.static(model.n_groups > 1):
+            rho *= model.mass[state.group[i]]
         state.rho[i] = rho
         derive_pressure_and_area(state, model, i)
 

@@ -24,6 +24,7 @@ import taichi as ti
 
 from . import __version__, runtime
 from .config import SceneConfig
+from .layering import Layering, layering
 from .progress import Progress
 from .render import Renderer
 from .scenes import Stepping, build_system, choose_stepping
@@ -49,6 +50,7 @@ class RunReport:
     video: Path | None = None
     manifest: Path | None = None
     preview: Path | None = None
+    layering: Layering | None = None  # with several liquids: how they layered at the end
 
 
 class _TerminatedError(Exception):
@@ -139,9 +141,23 @@ def run_scene(
         signal.signal(signal.SIGTERM, previous)
         bar.finish()
         report.preview = preview.save()
+        report.layering = final_layering(scene, system)
         report.wall_time = time.perf_counter() - wall0
         write_manifest(report, scene, system, stepping, started, report.manifest)
     return report
+
+
+def final_layering(scene: SceneConfig, system: ParticleSystem) -> Layering | None:
+    """:func:`~taichi_sph.layering.layering` of a system of several liquids, else None."""
+    if len(system.groups) < 2 or system.non_finite_count():
+        return None
+    return layering(
+        system.positions(),
+        system.group_ids(),
+        [g.name for g in system.groups],
+        [g.reference_density for g in system.groups],
+        scene.simulation.particle_spacing,
+    )
 
 
 def _lap(report: RunReport, phase: str, since: float) -> float:
@@ -200,6 +216,7 @@ def write_manifest(
         "requested_arch": rt.requested_arch,
         "precision": rt.precision,
         "seed": scene.simulation.seed,
+        "layering": report.layering.as_dict() if report.layering else None,
         "started": started.isoformat(timespec="seconds"),
         "versions": {
             "taichi_sph": __version__,

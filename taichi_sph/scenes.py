@@ -9,14 +9,18 @@ import numpy as np
 
 from .config import SceneConfig, ShapeConfig
 from .config_io import column_box
+from .geometry import inside_polygon
 from .liquid import LiquidGroup
 from .system import ParticleSystem
 
 
-def lattice(shape: ShapeConfig, spacing: float) -> np.ndarray:
-    """Square-lattice points (M, 2) filling ``shape``, a half spacing in from a box's edges.
+def lattice(shape: ShapeConfig, spacing: float, origin=(0.0, 0.0)) -> np.ndarray:
+    """Square-lattice points (M, 2) filling ``shape``.
 
-    A disc's lattice is centred on the disc, keeping the points with ``|x - c| < r``.
+    A box is filled a half spacing in from its edges (the spacing stretched to fit it exactly).
+    Discs and polygons keep the points of the scene-wide lattice ``origin + (k + 1/2) spacing``
+    that lie inside them, so that they fit without gaps against boxes whose edges lie on
+    whole spacings from ``origin`` (the domain's lower corner).
     """
     if shape.kind == "box":
         (x0, y0), (x1, y1) = shape.lower, shape.upper
@@ -24,16 +28,32 @@ def lattice(shape: ShapeConfig, spacing: float) -> np.ndarray:
         ny = max(1, int(round((y1 - y0) / spacing)))
         xs = x0 + (np.arange(nx) + 0.5) * (x1 - x0) / nx
         ys = y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
-    else:
+        gx, gy = np.meshgrid(xs, ys)
+        return np.stack([gx.ravel(), gy.ravel()], axis=1)
+    if shape.kind == "disc":
         (cx, cy), r = shape.centre, shape.radius
-        k = int(math.ceil(r / spacing))
-        xs = cx + np.arange(-k, k + 1) * spacing
-        ys = cy + np.arange(-k, k + 1) * spacing
+        bounds = np.array([[cx - r, cy - r], [cx + r, cy + r]])
+    else:
+        bounds = np.array([np.min(shape.vertices, axis=0), np.max(shape.vertices, axis=0)])
+    o = np.asarray(origin, dtype=np.float64)
+    first = np.floor((bounds[0] - o) / spacing - 0.5).astype(int)
+    last = np.ceil((bounds[1] - o) / spacing - 0.5).astype(int)
+    xs = o[0] + (np.arange(first[0], last[0] + 1) + 0.5) * spacing
+    ys = o[1] + (np.arange(first[1], last[1] + 1) + 0.5) * spacing
     gx, gy = np.meshgrid(xs, ys)
     points = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    return points[contains(shape, points)]
+
+
+def contains(shape: ShapeConfig, points: np.ndarray) -> np.ndarray:
+    """Mask (M,) of ``points`` (M, 2) inside ``shape`` (a box includes its lower edges)."""
+    if shape.kind == "box":
+        lo, hi = np.asarray(shape.lower), np.asarray(shape.upper)
+        return np.all((points >= lo) & (points < hi), axis=1)
     if shape.kind == "disc":
-        points = points[np.hypot(points[:, 0] - cx, points[:, 1] - cy) < r]
-    return points
+        c = np.asarray(shape.centre)
+        return np.hypot(*(points - c).T) < shape.radius
+    return inside_polygon(points, shape.vertices)
 
 
 def liquid_groups(scene: SceneConfig) -> list[LiquidGroup]:
@@ -67,13 +87,21 @@ def build_system(scene: SceneConfig) -> ParticleSystem:
     )
     rng = np.random.default_rng(sim.seed)
     lo, hi = np.array(scene.domain.lower), np.array(scene.domain.upper)
+    filled: list[list] = []  # [group, positions, velocities] per shape, in order
     for group, liquid in zip(groups, scene.liquids, strict=True):
         for shape in liquid.shapes:
-            x = lattice(column_box(shape, scene), sim.particle_spacing)
-            if sim.jitter > 0:
-                x = x + rng.uniform(-sim.jitter, sim.jitter, x.shape) * sim.particle_spacing
-                x = np.clip(x, lo, hi)
+            box = column_box(shape, scene)
+            x = lattice(box, sim.particle_spacing, scene.domain.lower)
+            for entry in filled:  # the new shape displaces earlier ones
+                keep = ~contains(box, entry[1])
+                entry[1], entry[2] = entry[1][keep], entry[2][keep]
             v = np.broadcast_to(np.array(shape.velocity, dtype=np.float64), x.shape)
+            filled.append([group, x, v])
+    for group, x, v in filled:
+        if sim.jitter > 0:
+            x = x + rng.uniform(-sim.jitter, sim.jitter, x.shape) * sim.particle_spacing
+            x = np.clip(x, lo, hi)
+        if len(x):
             system.add_particles(group, x, v)
     return system
 

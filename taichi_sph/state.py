@@ -137,15 +137,6 @@ class Model:
         builder.place(self.h, self.gravity, self.lower, self.upper)
         self._tree = builder.finalize()
 
-    @ti.func
-    def group_of(self, state: ti.template(), j):
-        """Group index of particle ``j``; a compile-time 0 when there is one group, so
-        that pair loops read no per-particle group (their dearest load after positions)."""
-        g = 0
-        if ti.static(self.n_groups > 1):
-            g = state.group[j]
-        return g
-
     def destroy(self) -> None:
         """Free the parameter fields."""
         self._tree.destroy()

@@ -207,18 +207,17 @@ class ParticleSystem:
         )
 
     def _resolve_masses(self, group_of: np.ndarray) -> None:
-        """Fit the masses left unset (:func:`~taichi_sph.masses.fit_masses`) from the
-        unit-mass density each group gives every particle."""
+        """Fit the masses left unset (:func:`~taichi_sph.masses.fit_masses`). Every particle's
+        density is its own group's mass times the unit-mass density ``delta_i`` (with one
+        group trivially; with several by the number-density form of :mod:`~taichi_sph.physics`),
+        so ``S_ig = delta_i`` where ``g`` is ``i``'s group and 0 elsewhere."""
         if not np.any(np.isnan(self._masses)):
             return
-        columns = []
-        for k in range(len(self.groups)):
-            unit = np.zeros(len(self.groups))
-            unit[k] = 1.0
-            self._load_model(unit)
-            columns.append(self._density_by_id())
+        self._load_model(np.ones(len(self.groups)))
+        delta = self._density_by_id()
+        own = group_of[:, None] == np.arange(len(self.groups))[None, :]
         rho0 = np.array([g.reference_density for g in self.groups])
-        self._masses = fit_masses(np.stack(columns, axis=1), group_of, rho0, self._masses)
+        self._masses = fit_masses(delta[:, None] * own, group_of, rho0, self._masses)
         self._load_model(np.nan_to_num(self._masses, nan=0.0))
 
     def _density_by_id(self) -> np.ndarray:

@@ -12,19 +12,34 @@ def pair_geometry(x: np.ndarray, h: float):
     return x_ij, r, r < h
 
 
-def density(x: np.ndarray, mass: np.ndarray, h: float) -> np.ndarray:
-    """``rho_i = 4 / (pi h^8) sum_j m_j (h^2 - r_ij^2)^3`` over ``r_ij < h``, self included."""
+def density(x: np.ndarray, mass: np.ndarray, h: float, number_density=False) -> np.ndarray:
+    """``rho_i = 4 / (pi h^8) sum_j m_j (h^2 - r_ij^2)^3`` over ``r_ij < h``, self included;
+    with ``number_density`` (several liquids) ``rho_i = m_i 4 / (pi h^8) sum_j (h^2 - r_ij^2)^3``.
+    """
     _, r, near = pair_geometry(x, h)
-    terms = np.where(near, (h * h - r * r) ** 3, 0.0) * mass[None, :]
-    return 4.0 / (np.pi * h**8) * terms.sum(axis=1)
+    terms = np.where(near, (h * h - r * r) ** 3, 0.0)
+    if number_density:
+        return mass * 4.0 / (np.pi * h**8) * terms.sum(axis=1)
+    return 4.0 / (np.pi * h**8) * (terms * mass[None, :]).sum(axis=1)
 
 
-def acceleration(x, v, rho, mass, rho0, k, mu, h, g):
+def mixed_viscosity(mu: np.ndarray, harmonic: bool) -> np.ndarray:
+    """``mu_ij`` (N, N): the harmonic mean ``2 mu_i mu_j / (mu_i + mu_j)`` (0 if both are 0)
+    or the arithmetic mean."""
+    if not harmonic:
+        return 0.5 * (mu[:, None] + mu[None, :])
+    total = mu[:, None] + mu[None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(total > 0, 2.0 * mu[:, None] * mu[None, :] / total, 0.0)
+
+
+def acceleration(x, v, rho, mass, rho0, k, mu, h, g, harmonic=False):
     """The method's ``a_i = (1/rho_i) sum_j f_ij + g``, written term by term::
 
         f_ij = m_j / (pi h^4 rho_j) (1 - q) [15 (p_i + p_j) (1 - q) / q x_ij - 40 mu_ij v_ij]
 
-    with per-particle ``rho0``, ``k``, ``mu`` (N,), ``p = k (rho - rho0)``, ``mu_ij`` the mean.
+    with per-particle ``rho0``, ``k``, ``mu`` (N,), ``p = k (rho - rho0)``, ``mu_ij`` the
+    arithmetic or (``harmonic``) harmonic mean (:func:`mixed_viscosity`).
     Returns the accelerations (N, 2) and, per particle, ``sum_j |f_ij| / rho_i`` (the scale of
     the sum, for relative errors).
     """
@@ -33,7 +48,7 @@ def acceleration(x, v, rho, mass, rho0, k, mu, h, g):
     q = np.where(near, r / h, 1.0)
     p = k * (rho - rho0)
     p_sum = p[:, None] + p[None, :]
-    mu_ij = 0.5 * (mu[:, None] + mu[None, :])
+    mu_ij = mixed_viscosity(mu, harmonic)
     v_ij = v[:, None, :] - v[None, :, :]
     with np.errstate(divide="ignore", invalid="ignore"):
         push = np.where(

@@ -53,6 +53,8 @@ def build(groups, x, v, labels, gravity=(0.3, -9.81)):
 
 @pytest.mark.parametrize("n_groups", [1, 2])
 def test_density_and_acceleration_match_oracle(precision, n_groups):
+    """One group: the method's equations; two: the number-density form with the harmonic
+    viscosity mean (see taichi_sph.physics)."""
     rng = np.random.default_rng(7)
     groups = two_groups()[:n_groups]
     x = random_particles(rng)
@@ -67,14 +69,23 @@ def test_density_and_acceleration_match_oracle(precision, n_groups):
 
     system.compute_density()
     rho = system.densities().astype(np.float64)
-    expected = density(x, mass, H)
+    expected = density(x, mass, H, number_density=n_groups > 1)
     assert np.max(np.abs(rho - expected) / expected) <= TOLERANCE[precision]
 
     system.compute_acceleration()
     a = system.accelerations().astype(np.float64)
     pick = np.array([[g.reference_density, g.bulk_modulus, g.viscosity] for g in groups])[labels]
     expected_a, scale = acceleration(
-        x, v, rho, mass, pick[:, 0], pick[:, 1], pick[:, 2], H, np.array([0.3, -9.81])
+        x,
+        v,
+        rho,
+        mass,
+        pick[:, 0],
+        pick[:, 1],
+        pick[:, 2],
+        H,
+        np.array([0.3, -9.81]),
+        harmonic=n_groups > 1,
     )
     error = np.linalg.norm(a - expected_a, axis=1) / scale
     assert np.max(error) <= TOLERANCE[precision]
