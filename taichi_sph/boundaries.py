@@ -12,6 +12,7 @@ the box is the safety net that keeps every particle inside whatever happens.
 
 import taichi as ti
 
+from .obstacles import collide_obstacles_one, keep_out_of_boxes_one
 from .state import DIM
 
 MAX_REFLECTION_PASSES = 2
@@ -51,10 +52,25 @@ def collide_one(state: ti.template(), model: ti.template(), i, restitution, dt):
     state.v[i] = v
 
 
+@ti.func
+def collide_all_one(state: ti.template(), model: ti.template(), obstacles: ti.template(), i, r, dt):
+    """Phase 4 for particle ``i``: the obstacles' swept collision, the box walls with
+    restitution ``r``, then no particle left inside a box obstacle
+    (:mod:`taichi_sph.obstacles`)."""
+    collide_obstacles_one(state, obstacles, i, dt)
+    collide_one(state, model, i, r, dt)
+    keep_out_of_boxes_one(state, obstacles, i)
+
+
 @ti.kernel
 def collide_walls(
-    state: ti.template(), model: ti.template(), n: ti.i32, restitution: float, dt: float
+    state: ti.template(),
+    model: ti.template(),
+    obstacles: ti.template(),
+    n: ti.i32,
+    restitution: float,
+    dt: float,
 ):
-    """Phase 4 alone: :func:`collide_one` for the ``n`` live particles."""
+    """Phase 4 alone: :func:`collide_all_one` for the ``n`` live particles."""
     for i in range(n):
-        collide_one(state, model, i, restitution, dt)
+        collide_all_one(state, model, obstacles, i, restitution, dt)

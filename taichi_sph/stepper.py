@@ -10,7 +10,7 @@ Integration and the walls act on each particle alone, so they share one loop.
 
 import taichi as ti
 
-from .boundaries import collide_one
+from .boundaries import collide_all_one
 from .integrate import drift_one, kick_one
 from .physics import acceleration_loop, density_loop
 from .spatial_hash import rebuild_hash
@@ -21,15 +21,17 @@ def fused_step(
     state: ti.template(),
     model: ti.template(),
     grid: ti.template(),
+    obstacles: ti.template(),
     n: ti.i32,
     dt: float,
     restitution: float,
 ):
-    """Rebuild the hash, then density, acceleration, kick, drift and walls for ``n`` particles."""
+    """Rebuild the hash, then density, acceleration, kick, drift, obstacles and walls for ``n``
+    particles."""
     rebuild_hash(grid, state, n)
     density_loop(state, model, grid, n)
     acceleration_loop(state, model, grid, n)
     for i in range(n):
         kick_one(state, i, dt)
         drift_one(state, i, dt)
-        collide_one(state, model, i, restitution, dt)
+        collide_all_one(state, model, obstacles, i, restitution, dt)

@@ -12,6 +12,7 @@ from .boundaries import collide_walls
 from .integrate import symplectic_euler
 from .liquid import Liquid, LiquidGroup
 from .masses import fit_masses
+from .obstacles import Obstacle, ObstacleTable
 from .physics import compute_acceleration, compute_density, floor_force
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
@@ -33,7 +34,8 @@ class ParticleSystem:
     (full support and free slip, see :func:`~taichi_sph.spatial_hash.for_each_ghost`); the
     reflection stays as the safety net that keeps every particle inside. ``pressure_term``
     ``"consistent"`` opts out of the method's half-gradient pressure term (see
-    :mod:`taichi_sph.physics`). ``smoothing_length``
+    :mod:`taichi_sph.physics`). ``obstacles`` are fixed :class:`~taichi_sph.obstacles.Obstacle`
+    segments, polylines and boxes inside the tank that particles bounce off. ``smoothing_length``
     is the interaction radius ``h`` (m); ``gravity`` is ``g`` (m/s^2).
 
     Particle arrays returned by :meth:`positions` and friends are always in the order the
@@ -50,6 +52,7 @@ class ParticleSystem:
         wall_restitution: float = 0.75,
         wall_model: str = "reflect",
         pressure_term: str = "method",
+        obstacles: Sequence[Obstacle] = (),
     ):
         (x0, y0), (x1, y1) = domain
         self.lower = np.array([x0, y0], dtype=np.float64)
@@ -84,6 +87,8 @@ class ParticleSystem:
         if len(set(names)) != len(names):
             raise ValueError(f"LiquidGroup names must be unique, got {names}")
         self._runtime = runtime.current()
+        self.obstacles = list(obstacles)
+        self._obstacles = ObstacleTable(self.obstacles, h)
         self._pending_x: list[np.ndarray] = []
         self._pending_v: list[np.ndarray] = []
         self._pending_g: list[np.ndarray] = []
@@ -139,6 +144,12 @@ class ParticleSystem:
             raise ValueError(
                 f"{int(outside.sum())} particle(s) lie outside the domain "
                 f"{self.lower.tolist()}-{self.upper.tolist()}, e.g. {x[outside][0].tolist()}"
+            )
+        blocked = self._obstacles.contains(x)
+        if np.any(blocked):
+            raise ValueError(
+                f"{int(blocked.sum())} particle(s) lie inside a box obstacle, "
+                f"e.g. {x[blocked][0].tolist()}"
             )
         if self._state is not None:
             self._pull_back()
@@ -254,10 +265,19 @@ class ParticleSystem:
         self._hash_current = False
 
     def wall_collision(self, dt: float) -> None:
-        """Phase 4: damped reflection at the box walls (see :mod:`taichi_sph.boundaries`)."""
+        """Phase 4: collision with the obstacles (:mod:`taichi_sph.obstacles`), then damped
+        reflection at the box walls (:mod:`taichi_sph.boundaries`); it sweeps the last drift,
+        so it belongs right after :meth:`symplectic_euler` with the same ``dt``."""
         self._ensure_ready()
         if self._n:
-            collide_walls(self._state, self._model, self._n, self.wall_restitution, float(dt))
+            collide_walls(
+                self._state,
+                self._model,
+                self._obstacles,
+                self._n,
+                self.wall_restitution,
+                float(dt),
+            )
         self._hash_current = False
 
     def step(self, dt: float) -> None:
@@ -270,6 +290,7 @@ class ParticleSystem:
                 self._state,
                 self._model,
                 self._hash,
+                self._obstacles,
                 self._n,
                 float(dt),
                 self.wall_restitution,

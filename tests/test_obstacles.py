@@ -1,0 +1,183 @@
+"""Obstacles: no tunnelling at any angle or corner, restitution, friction, water on a platform."""
+
+import math
+
+import numpy as np
+import pytest
+
+from taichi_sph import LiquidGroup, ParticleSystem
+from taichi_sph.geometry import segments_cross
+from taichi_sph.obstacles import Obstacle
+
+H = 0.02
+LONE = LiquidGroup(  # no pressure and no viscosity: particles feel only gravity and obstacles
+    name="w", reference_density=1000.0, bulk_modulus=1e-12, viscosity=0.0, particle_mass=0.1
+)
+DT = 1e-3
+FAST = H / DT
+"""A particle a smoothing length per step: four times the fastest the acoustic time-step
+limit (a quarter of ``h`` per step at the sound speed) allows."""
+
+
+def lone_particles(obstacles, x, v, gravity=(0.0, 0.0), domain=((0, 0), (2, 2))):
+    """Particles far enough apart (> h) to feel nothing but gravity and the obstacles."""
+    system = ParticleSystem(
+        domain=domain, smoothing_length=H, groups=[LONE], gravity=gravity, obstacles=obstacles
+    )
+    system.add_particles(0, x, v)
+    return system
+
+
+def ring(centre, radius, count):
+    angles = np.linspace(0, 2 * np.pi, count, endpoint=False)
+    return np.asarray(centre) + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def signed_side(x, a, b):
+    d = np.asarray(b) - np.asarray(a)
+    n = np.array([-d[1], d[0]])
+    return (x - np.asarray(a)) @ n
+
+
+def test_fast_particles_never_cross_a_thin_platform_at_any_angle(ti_f32):
+    """Particles fired at four times the largest speed the time step allows at a one-segment
+    platform from every direction, at its middle and at its ends: none ends on the other
+    side."""
+    a, b = (0.6, 1.0), (1.4, 1.0)
+    dt, speed = DT, FAST
+    targets = [np.array(p) for p in ((1.0, 1.0), a, b, (0.6 + 1e-6, 1.0), (1.4 - 1e-6, 1.0))]
+    xs, vs = [], []
+    for target in targets:
+        for angle in np.radians(np.arange(5, 180, 7.5)):
+            for sign in (1, -1):  # from above and from below
+                direction = np.array([math.cos(angle), -sign * math.sin(angle)])
+                steps_before = 3.37  # reaches the platform mid-step
+                xs.append(target - direction * speed * dt * steps_before)
+                vs.append(direction * speed)
+    x0, v0 = np.array(xs), np.array(vs)
+    system = lone_particles([Obstacle.polyline([a, b])], x0, v0)
+    for _ in range(8):
+        system.step(dt)
+    start, end = signed_side(x0, a, b), signed_side(system.positions(), a, b)
+    within = (x0[:, 0] > 0.55) & (x0[:, 0] < 1.45)
+    crossed = np.sign(start) != np.sign(end)
+    assert not np.any(crossed & within), x0[crossed & within][:3]
+    assert np.all(np.abs(end) > 0)
+
+
+def test_fast_particles_never_enter_a_rotated_box_or_cross_a_polyline_joint(ti_f32):
+    box = Obstacle.rotated_box((0.6, 1.0), (0.3, 0.02), angle=30.0, restitution=0.5)
+    chain = Obstacle.polyline([(1.1, 0.7), (1.3, 0.9), (1.5, 0.7)], restitution=0.2)
+    dt, speed = DT, FAST
+    corners = box.segments[:, 0]
+    targets = [*corners, (0.6, 1.0), (1.3, 0.9), (1.2, 0.8)]
+    xs, vs = [], []
+    for target in targets:
+        for angle in np.radians(np.arange(0, 360, 11.25)):
+            direction = np.array([math.cos(angle), math.sin(angle)])
+            xs.append(np.asarray(target) - direction * speed * dt * 2.61)
+            vs.append(direction * speed)
+    x0, v0 = np.array(xs), np.array(vs)
+    on_chain = np.zeros(len(x0), dtype=bool)  # fired along a face from its surface
+    for a, b in chain.segments:
+        t = np.clip((x0 - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+        on_chain |= np.linalg.norm(x0 - (a + t[:, None] * (b - a)), axis=1) < 1e-3 * H
+    keep = ~box.contains(x0) & ~on_chain
+    x0, v0 = x0[keep], v0[keep]
+    system = lone_particles([box, chain], x0, v0)
+    apex = np.array([1.3, 0.9])
+
+    def outside_roof(x):  # left of either segment of the chain, which turns right at the apex
+        return signed_side(x, *chain.segments[0]) > 0 or signed_side(x, *chain.segments[1]) > 0
+
+    crossings = 0
+    before = x0
+    for _ in range(10):
+        system.step(dt)
+        after = system.positions()
+        assert not box.contains(after).any()
+        for p, q in zip(before, after, strict=True):
+            t = np.clip((apex - p) @ (q - p) / max((q - p) @ (q - p), 1e-30), 0, 1)
+            if np.linalg.norm(p + t * (q - p) - apex) < 1e-6:  # through the apex itself
+                crossings += int(outside_roof(p) != outside_roof(q))
+                continue
+            for a, b in chain.segments:  # a chord through a segment, ending on its other side
+                side_p, side_q = signed_side(p, a, b), signed_side(q, a, b)
+                clear = min(abs(side_p), abs(side_q)) > 1e-6  # not sliding along the line
+                flipped = clear and np.sign(side_p) != np.sign(side_q)
+                crossings += int(flipped and segments_cross(p, q, a, b))
+        before = after
+    assert crossings == 0
+
+
+@pytest.mark.parametrize("restitution", [0.0, 0.5, 1.0])
+def test_restitution_is_the_normal_velocity_kept(ti_f64, restitution):
+    floor = Obstacle.polyline([(0.5, 1.0), (1.5, 1.0)], restitution=restitution)
+    system = lone_particles([floor], [[1.0, 1.05]], [[0.3, -2.0]])
+    dt = 1e-3
+    for _ in range(60):
+        system.step(dt)
+    v = system.velocities()[0]
+    assert v[1] == pytest.approx(2.0 * restitution, abs=1e-9)
+    assert v[0] == pytest.approx(0.3, abs=1e-9)  # no friction: tangential speed kept
+    assert system.positions()[0, 1] > 1.0
+
+
+@pytest.mark.parametrize("friction, sticks", [(0.3, False), (0.8, True)])
+def test_a_particle_on_an_incline_slides_or_sticks_as_its_friction_says(ti_f64, friction, sticks):
+    """30 degree incline, fully inelastic: sticks when tan 30 = 0.577 <= mu_f, otherwise
+    slides with the Coulomb acceleration g (sin 30 - mu_f cos 30)."""
+    theta = math.radians(30)
+    along = np.array([math.cos(theta), -math.sin(theta)])
+    top = np.array([0.4, 1.6])
+    incline = Obstacle.polyline([top, top + 1.2 * along], restitution=0.0, friction=friction)
+    normal = np.array([math.sin(theta), math.cos(theta)])
+    start = top + 0.1 * along + 1e-4 * normal
+    system = lone_particles([incline], [start], [[0.0, 0.0]], gravity=(0.0, -9.81))
+    dt, t = 2e-4, 0.4
+    for _ in range(int(round(t / dt))):
+        system.step(dt)
+    travelled = (system.positions()[0] - start) @ along
+    drop_off = (system.positions()[0] - start) @ normal
+    assert abs(drop_off) < 1e-3  # it stays on the incline
+    if sticks:
+        assert abs(travelled) < 1e-3
+    else:
+        expected = 0.5 * 9.81 * (math.sin(theta) - friction * math.cos(theta)) * t * t
+        assert travelled == pytest.approx(expected, rel=0.02)
+
+
+def test_water_settles_on_a_platform(ti_f32):
+    """A layer of water poured onto a wide box platform comes to rest on it: none passes
+    through, the surface is flat within the hydrostatic case's tolerance and the residual
+    speed is small."""
+    from taichi_sph.validation.hydrostatic import SPEED_FACTOR, SPREAD_SPACINGS
+
+    dx = 0.005
+    water = LiquidGroup(
+        name="w",
+        reference_density=1000.0,
+        bulk_modulus=100 * 9.81 * 0.05,
+        viscosity=0.5,
+        numerical_viscosity=0.1,
+    )
+    platform = Obstacle.rotated_box((0.15, 0.1), (0.3, 0.02), restitution=0.0, friction=0.0)
+    system = ParticleSystem(
+        domain=((0, 0), (0.3, 0.3)),
+        smoothing_length=2.1 * dx,
+        groups=[water],
+        obstacles=[platform],
+        wall_model="mirror",
+    )
+    xs, ys = np.meshgrid((np.arange(60) + 0.5) * dx, 0.11 + dx + (np.arange(10) + 0.5) * dx)
+    system.add_particles(0, np.stack([xs.ravel(), ys.ravel()], axis=1))
+    dt = 0.25 * 2.1 * dx / water.sound_speed
+    for _ in range(int(round(1.5 / dt))):
+        system.step(dt)
+    x = system.positions()
+    assert np.all(x[:, 1] > 0.11)  # on the platform's top face, none below it
+    columns = np.floor(x[:, 0] / (4 * dx)).astype(int)
+    surface = [x[columns == c, 1].max() for c in np.unique(columns)[1:-1]]
+    assert np.ptp(surface) / dx <= SPREAD_SPACINGS
+    speed = np.linalg.norm(system.velocities(), axis=1)
+    assert np.sqrt(np.mean(speed**2)) <= SPEED_FACTOR * math.sqrt(9.81 * 0.05)
