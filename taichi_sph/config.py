@@ -109,6 +109,26 @@ class LiquidConfig:
 
 
 @dataclass(frozen=True)
+class ObstacleConfig:
+    """A fixed obstacle inside the tank (see :mod:`taichi_sph.obstacles`): a segment or an open
+    polyline through ``points``, or a box of ``size`` at ``centre`` turned ``angle`` degrees
+    anticlockwise."""
+
+    kind: Literal["segment", "polyline", "box"] = "segment"
+    points: tuple[Vec2, ...] | None = None  # m: two for a segment, two or more for a polyline
+    centre: Vec2 | None = None  # m, box centre
+    size: Vec2 | None = None  # m, box width and height before turning
+    angle: float = 0.0  # degrees, anticlockwise
+    restitution: float = field(
+        default=0.0,
+        metadata=_rule(
+            lambda v: 0 <= v <= 1, "must lie in [0, 1]", "normal velocity kept at a bounce"
+        ),
+    )
+    friction: float = field(default=0.0, metadata=_non_negative("Coulomb friction coefficient"))
+
+
+@dataclass(frozen=True)
 class RenderConfig:
     """The off-screen renderer and the video writer."""
 
@@ -151,6 +171,7 @@ class SceneConfig:
     domain: DomainConfig = DomainConfig()
     simulation: SimulationConfig = field(default=None)  # required table
     liquids: tuple[LiquidConfig, ...] = ()
+    obstacles: tuple[ObstacleConfig, ...] = ()
     column: ColumnConfig = ColumnConfig()
     render: RenderConfig = RenderConfig()
     name: str = ""  # set from the file name

@@ -15,6 +15,8 @@ import typing
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .config import SMOOTHING_RATIO_RANGE, SceneConfig
 from .config_convert import build
 from .errors import ConfigError
@@ -173,6 +175,8 @@ def check_scene(scene: SceneConfig, label: str) -> None:
             raise ConfigError(label, f"{prefix}.shapes", "at least one shape is required")
         for s, shape in enumerate(liquid.shapes):
             _check_shape(column_box(shape, scene), lo, hi, label, f"{prefix}.shapes.{s}")
+    for k, obstacle in enumerate(scene.obstacles):
+        make_obstacle(obstacle, label, f"obstacles.{k}", lo, hi)
     for key in ("background", "wall_colour"):
         try:
             parse_colour(getattr(scene.render, key))
@@ -225,6 +229,46 @@ def _check_shape(shape, lo, hi, label: str, key: str) -> None:
             raise ConfigError(label, key, f"fluid outside the domain {list(lo)}-{list(hi)}", [x, y])
     if not all(math.isfinite(v) for v in shape.velocity):
         raise ConfigError(label, f"{key}.velocity", "must be finite", list(shape.velocity))
+
+
+def make_obstacle(config, label: str, key: str, lo, hi):
+    """The :class:`~taichi_sph.obstacles.Obstacle` of an obstacle table, checked: enough
+    points, no zero-length segment, a positive box size, everything inside the tank."""
+    from .obstacles import Obstacle
+
+    common = {"restitution": config.restitution, "friction": config.friction}
+    if config.kind == "box":
+        for name in ("centre", "size"):
+            if getattr(config, name) is None:
+                raise ConfigError(label, f"{key}.{name}", "is required for a box")
+        if not (config.size[0] > 0 and config.size[1] > 0):
+            raise ConfigError(label, f"{key}.size", "must be > 0 on both axes", list(config.size))
+        obstacle = Obstacle.rotated_box(config.centre, config.size, config.angle, **common)
+    else:
+        points = config.points
+        wanted = "2" if config.kind == "segment" else "at least 2"
+        if points is None:
+            raise ConfigError(label, f"{key}.points", f"is required for a {config.kind}")
+        if len(points) < 2 or (config.kind == "segment" and len(points) != 2):
+            raise ConfigError(
+                label, f"{key}.points", f"needs {wanted} points", [list(p) for p in points]
+            )
+        if any(a == b for a, b in zip(points, points[1:], strict=False)):
+            raise ConfigError(
+                label,
+                f"{key}.points",
+                "repeats a point (a segment of no length)",
+                [list(p) for p in points],
+            )
+        obstacle = Obstacle.polyline(points, **common)
+    ends = obstacle.segments.reshape(-1, 2)
+    outside = (ends < np.asarray(lo)) | (ends > np.asarray(hi))
+    if outside.any():
+        corner = ends[np.any(outside, axis=1)][0]
+        raise ConfigError(
+            label, key, f"reaches outside the domain {list(lo)}-{list(hi)}", corner.tolist()
+        )
+    return obstacle
 
 
 def _check_polygon(vertices, label: str, key: str) -> tuple:

@@ -19,6 +19,8 @@ WALL_THICKNESS_PX = 3
 """Width of the drawn tank walls in pixels."""
 OUTSIDE_DIMMING = 0.6
 """Brightness of the frame outside the tank relative to the background inside."""
+OBSTACLE_THICKNESS_PX = 4
+"""Width in pixels of a drawn segment or polyline obstacle (boxes are drawn filled)."""
 
 
 @ti.data_oriented
@@ -41,6 +43,7 @@ class Renderer:
         speed_scale,
         background,
         wall_colour,
+        obstacles=(),
     ):
         self.width, self.height = int(width), int(height)
         lo, hi = np.asarray(lower, float), np.asarray(upper, float)
@@ -68,6 +71,30 @@ class Renderer:
         self.colour_sum = ti.Vector.field(3, ti.f32, shape=(self.width, self.height))
         self.weight = ti.field(ti.f32, shape=(self.width, self.height))
         self.image = ti.Vector.field(3, ti.u8, shape=(self.height, self.width))
+        self.obstacle_cover = ti.field(ti.f32, shape=(self.width, self.height))
+        self.obstacle_cover.from_numpy(self.obstacle_coverage(obstacles))
+
+    def obstacle_coverage(self, obstacles) -> np.ndarray:
+        """Coverage (width, height) in [0, 1] of the obstacles, drawn once: segments as
+        anti-aliased lines ``OBSTACLE_THICKNESS_PX`` wide, boxes filled."""
+        cols, rows = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
+        world = np.stack(
+            [
+                self.lower[0] + (cols - self.origin[0]) / self.scale,
+                self.lower[1] + (rows - self.origin[1]) / self.scale,
+            ],
+            axis=-1,
+        ).reshape(-1, 2)
+        cover = np.zeros(len(world))
+        half = 0.5 * OBSTACLE_THICKNESS_PX / self.scale
+        for obstacle in obstacles:
+            for a, b in obstacle.segments:
+                ab = b - a
+                t = np.clip((world - a) @ ab / (ab @ ab), 0.0, 1.0)
+                gap_px = np.linalg.norm(world - (a + t[:, None] * ab), axis=1) * self.scale
+                cover = np.maximum(cover, np.clip(half * self.scale + 0.5 - gap_px, 0.0, 1.0))
+            cover[obstacle.contains(world)] = 1.0
+        return cover.reshape(self.height, self.width).T.astype(np.float32)
 
     def pixel_of(self, position) -> tuple[float, float]:
         """Continuous pixel coordinates (column, row from the top) of a position (m)."""
@@ -134,6 +161,8 @@ def _compose(r: ti.template()):
         if w > 0:
             alpha = ti.min(w, 1.0)
             out = out * (1.0 - alpha) + r.colour_sum[col, py] / w * alpha
+        cover = r.obstacle_cover[col, py]
+        out = out * (1.0 - cover) + wall * cover
         r.image[row, col] = ti.cast(ti.math.clamp(out * 255.0 + 0.5, 0.0, 255.0), ti.u8)
 
 

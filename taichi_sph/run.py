@@ -81,6 +81,7 @@ def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
         speed_scale=r.speed_scale,
         background=r.background,
         wall_colour=r.wall_colour,
+        obstacles=system.obstacles,
     )
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import SceneConfig, ShapeConfig
-from .config_io import column_box
+from .config_io import column_box, make_obstacle
 from .geometry import inside_polygon
 from .liquid import LiquidGroup
 from .system import ParticleSystem
@@ -84,6 +84,7 @@ def build_system(scene: SceneConfig) -> ParticleSystem:
         wall_restitution=sim.wall_restitution,
         wall_model=sim.wall_model,
         pressure_term=sim.pressure_term,
+        obstacles=scene_obstacles(scene),
     )
     rng = np.random.default_rng(sim.seed)
     lo, hi = np.array(scene.domain.lower), np.array(scene.domain.upper)
@@ -101,9 +102,21 @@ def build_system(scene: SceneConfig) -> ParticleSystem:
         if sim.jitter > 0:
             x = x + rng.uniform(-sim.jitter, sim.jitter, x.shape) * sim.particle_spacing
             x = np.clip(x, lo, hi)
+        for obstacle in system.obstacles:  # box obstacles displace the fluid
+            free = ~obstacle.contains(x)
+            x, v = x[free], v[free]
         if len(x):
             system.add_particles(group, x, v)
     return system
+
+
+def scene_obstacles(scene: SceneConfig) -> list:
+    """The scene's obstacles as :class:`~taichi_sph.obstacles.Obstacle` objects."""
+    lo, hi = scene.domain.lower, scene.domain.upper
+    return [
+        make_obstacle(o, scene.name, f"obstacles.{k}", lo, hi)
+        for k, o in enumerate(scene.obstacles)
+    ]
 
 
 @dataclass(frozen=True)

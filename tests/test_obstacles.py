@@ -181,3 +181,39 @@ def test_water_settles_on_a_platform(ti_f32):
     assert np.ptp(surface) / dx <= SPREAD_SPACINGS
     speed = np.linalg.norm(system.velocities(), axis=1)
     assert np.sqrt(np.mean(speed**2)) <= SPEED_FACTOR * math.sqrt(9.81 * 0.05)
+
+
+def test_obstacle_tables_are_checked_and_boxes_displace_the_fluid(ti_f32):
+    from taichi_sph.config_io import parse_scene
+    from taichi_sph.errors import ConfigError
+    from taichi_sph.scenes import build_system
+
+    def scene(obstacle):
+        return parse_scene(
+            {
+                "name": "t",
+                "domain": {"lower": [0, 0], "upper": [1, 1]},
+                "simulation": {"particle_spacing": 0.02, "smoothing_length": 0.042},
+                "liquids": [{"shapes": [{"kind": "box", "lower": [0, 0], "upper": [1, 0.4]}]}],
+                "obstacles": [obstacle],
+            },
+            "t",
+        )
+
+    bad = [
+        ({"kind": "segment", "points": [[0.1, 0.5]]}, "needs 2 points"),
+        ({"kind": "segment"}, "points: is required for a segment"),
+        ({"kind": "polyline", "points": [[0.1, 0.5], [0.1, 0.5]]}, "a segment of no length"),
+        ({"kind": "box", "centre": [0.5, 0.5]}, "size: is required for a box"),
+        ({"kind": "box", "centre": [0.5, 0.5], "size": [0.2, 0]}, "must be > 0"),
+        ({"kind": "box", "centre": [0.95, 0.5], "size": [0.2, 0.1]}, "outside the domain"),
+        ({"kind": "segment", "points": [[0, 0.5], [1, 0.5]], "restitution": 2}, r"\[0, 1\]"),
+        ({"kind": "segment", "points": [[0, 0.5], [1, 0.5]], "friction": -1}, ">= 0"),
+    ]
+    for obstacle, message in bad:
+        with pytest.raises(ConfigError, match=message):
+            scene(obstacle)
+    box = {"kind": "box", "centre": [0.5, 0.2], "size": [0.2, 0.1], "angle": 45.0}
+    system = build_system(scene(box))
+    assert not system.obstacles[0].contains(system.positions()).any()
+    assert system.n_particles < 50 * 20
