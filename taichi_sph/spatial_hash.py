@@ -75,7 +75,7 @@ class SpatialHash:
         builder = ti.FieldsBuilder()
         builder.dense(ti.i, self.table_size).place(self.count)
         builder.dense(ti.i, self.table_size + 1).place(self.start)
-        builder.dense(ti.i, self.n_chunks + 1).place(self.chunk_sum)
+        builder.dense(ti.i, self.n_chunks).place(self.chunk_sum)
         builder.dense(ti.i, self.capacity).place(self.bucket, self.rank, self.order)
         self._tree = builder.finalize()
 
@@ -132,24 +132,28 @@ def _count_particles(grid: ti.template(), state: ti.template(), n):
 
 @ti.func
 def _exclusive_scan(grid: ti.template()):
-    """``start[b] = sum(count[:b])``: a scan within each chunk of buckets (parallel over
-    chunks), a serial scan of the chunk sums (about the square root of the table's size),
-    then each bucket adds its chunk's offset and clears its count for the next rebuild."""
+    """``start[b] = sum(count[:b])`` in two parallel loops: a scan within each chunk of
+    buckets, then each chunk sums the totals of the chunks before it (about the square root of
+    the table's size of them, so all chunks together read about half the table's size of
+    sums, no more than the first loop) and adds that offset to its buckets, clearing their
+    counts for the next rebuild. (A serial scan of the chunk sums would be one more loop, run
+    by one thread: a few microseconds here, but a long chain of dependent memory reads on a
+    GPU.)"""
     for c in range(grid.n_chunks):
         running = 0
         for k in range(c * grid.chunk, (c + 1) * grid.chunk):
             grid.start[k] = running
             running += grid.count[k]
-        grid.chunk_sum[c + 1] = running
-    for _ in range(1):  # one thread; the running sum stays in a register
-        running = 0
-        for c in range(1, grid.n_chunks + 1):
-            running += grid.chunk_sum[c]
-            grid.chunk_sum[c] = running
-        grid.start[grid.table_size] = running  # = n
-    for k in range(grid.table_size):
-        grid.start[k] += grid.chunk_sum[k // grid.chunk]
-        grid.count[k] = 0
+        grid.chunk_sum[c] = running
+    for c in range(grid.n_chunks):
+        offset = 0
+        for earlier in range(c):
+            offset += grid.chunk_sum[earlier]
+        for k in range(c * grid.chunk, (c + 1) * grid.chunk):
+            grid.start[k] += offset
+            grid.count[k] = 0
+        if c == grid.n_chunks - 1:
+            grid.start[grid.table_size] = offset + grid.chunk_sum[c]  # = n
 
 
 @ti.func
