@@ -106,6 +106,21 @@ class LiquidConfig:
     )
     colour: str = "#2f7fd8"  # "#rrggbb"
     shapes: tuple[ShapeConfig, ...] = ()
+    # solutes (taichi_sph.solutes)
+    diffusivity: float = field(default=0.0, metadata=_non_negative("solute D (m^2/s)"))
+    solutal_expansion: float = 0.0  # beta: rho_0 (1 + beta C); about 0.7 for salt water
+    concentration: float = field(
+        default=0.0,
+        metadata=_rule(lambda v: 0 <= v <= 1, "must lie in [0, 1]", "initial C (kg/kg)"),
+    )
+    solid: bool = False  # fixed particles of solute that dissolve into the liquids
+    saturation: float = field(
+        default=0.26,
+        metadata=_rule(lambda v: 0 < v <= 1, "must lie in (0, 1]", "a solid's C_sat (kg/kg)"),
+    )
+    dissolution_rate: float = field(
+        default=0.0, metadata=_non_negative("a solid's dissolution rate k (m^2/s)")
+    )
 
 
 @dataclass(frozen=True)
@@ -145,6 +160,12 @@ class RenderConfig:
     particle_scale: float = field(default=1.3, metadata=_positive("disc diameter / spacing"))
     background: str = "#0b1320"  # "#rrggbb"
     wall_colour: str = "#c9d1d9"  # "#rrggbb"
+    colour_by: Literal["liquid", "concentration"] = "liquid"
+    # concentration: liquids shade from their colour to concentration_colour at C = full
+    concentration_colour: str = "#f2f2f2"  # "#rrggbb"
+    concentration_scale: float = field(
+        default=0.26, metadata=_positive("C drawn in the full concentration colour")
+    )
     quality: int = field(
         default=23,
         metadata=_rule(

@@ -177,7 +177,9 @@ def check_scene(scene: SceneConfig, label: str) -> None:
             _check_shape(column_box(shape, scene), lo, hi, label, f"{prefix}.shapes.{s}")
     for k, obstacle in enumerate(scene.obstacles):
         make_obstacle(obstacle, label, f"obstacles.{k}", lo, hi)
-    for key in ("background", "wall_colour"):
+    if all(liquid.solid for liquid in scene.liquids):
+        raise ConfigError(label, "liquids", "at least one entry must be a liquid (solid = false)")
+    for key in ("background", "wall_colour", "concentration_colour"):
         try:
             parse_colour(getattr(scene.render, key))
         except ValueError:

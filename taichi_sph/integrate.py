@@ -7,6 +7,8 @@ method description's ``r^{n+1} = r^n + v^n dt`` would be explicit Euler).
 
 import taichi as ti
 
+from .solutes import advance_one, is_mobile, solute_rates_loop
+
 
 @ti.func
 def kick_one(state: ti.template(), i, dt):
@@ -20,9 +22,24 @@ def drift_one(state: ti.template(), i, dt):
     state.x[i] += state.v[i] * dt
 
 
-@ti.kernel
-def symplectic_euler(state: ti.template(), n: ti.i32, dt: float):
-    """Phase 3 alone: kick then drift for the ``n`` live particles."""
-    for i in range(n):
+@ti.func
+def integrate_one(state: ti.template(), model: ti.template(), i, dt):
+    """Kick and drift particle ``i`` unless it is a solid; with solutes, advance its
+    concentration or its solid fraction (:func:`taichi_sph.solutes.advance_one`)."""
+    if is_mobile(model, state, i):
         kick_one(state, i, dt)
         drift_one(state, i, dt)
+    if ti.static(model.solutes):
+        advance_one(state, model, i, dt)
+
+
+@ti.kernel
+def symplectic_euler(
+    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32, dt: float
+):
+    """Phase 3 alone: with solutes their rates of change first (they need the step), then
+    kick and drift for the ``n`` live particles."""
+    if ti.static(model.solutes):
+        solute_rates_loop(state, model, grid, n, dt)
+    for i in range(n):
+        integrate_one(state, model, i, dt)

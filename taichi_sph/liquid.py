@@ -40,6 +40,12 @@ class LiquidGroup:
 
     ``particle_mass=None`` lets :class:`~taichi_sph.ParticleSystem` choose the mass that makes
     the initial particles' density equal ``reference_density`` in the least-squares sense.
+
+    Solutes (:mod:`taichi_sph.solutes`): ``diffusivity`` ``D`` (m^2/s) of the solute in this
+    liquid, ``solutal_expansion`` ``beta`` (``rho_0 (1 + beta C)``), the initial
+    ``concentration`` ``C``. ``solid=True`` makes a group of fixed particles of solute (salt)
+    that dissolve into the liquid around them at ``dissolution_rate`` (m^2/s) until the liquid
+    there reaches the ``saturation`` concentration.
     """
 
     name: str
@@ -49,6 +55,12 @@ class LiquidGroup:
     particle_mass: float | None = None
     colour: Colour | str = "#2f7fd8"
     numerical_viscosity: float = 0.0
+    diffusivity: float = 0.0
+    solutal_expansion: float = 0.0
+    concentration: float = 0.0
+    solid: bool = False
+    saturation: float = 0.26
+    dissolution_rate: float = 0.0
     rgb: Colour = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -59,6 +71,9 @@ class LiquidGroup:
             ("bulk_modulus", self.bulk_modulus, False),
             ("viscosity", self.viscosity, True),
             ("numerical_viscosity", self.numerical_viscosity, True),
+            ("diffusivity", self.diffusivity, True),
+            ("dissolution_rate", self.dissolution_rate, True),
+            ("concentration", self.concentration, True),
         )
         for key, value, zero_ok in checks:
             if not math.isfinite(value) or value < 0 or (value == 0 and not zero_ok):
@@ -68,6 +83,14 @@ class LiquidGroup:
             math.isfinite(self.particle_mass) and self.particle_mass > 0
         ):
             raise ValueError(f"LiquidGroup.particle_mass must be > 0, got {self.particle_mass!r}")
+        if not math.isfinite(self.solutal_expansion):
+            raise ValueError("LiquidGroup.solutal_expansion must be finite")
+        if not 0.0 <= self.concentration <= 1.0:
+            raise ValueError(
+                f"LiquidGroup.concentration must lie in [0, 1], got {self.concentration!r}"
+            )
+        if not 0.0 < self.saturation <= 1.0:
+            raise ValueError(f"LiquidGroup.saturation must lie in (0, 1], got {self.saturation!r}")
         object.__setattr__(self, "rgb", parse_colour(self.colour))
 
     @property
@@ -85,6 +108,17 @@ class LiquidGroup:
             / NUMERICAL_VISCOSITY_DIVISOR
         )
         return self.viscosity + numerical
+
+    @property
+    def has_solutes(self) -> bool:
+        """True when this group needs the solute fields (diffusion, expansion, a solid, a
+        concentration)."""
+        return bool(
+            self.diffusivity > 0
+            or self.solutal_expansion != 0
+            or self.solid
+            or self.concentration > 0
+        )
 
 
 @dataclass(frozen=True)

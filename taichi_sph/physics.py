@@ -52,7 +52,9 @@ def density_term(
 ):
     """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``; with several groups
     ``W_poly6(r_ij)``, a share of the number density ``delta_i`` (see :func:`density_loop`)."""
-    if ti.static(model.n_groups > 1):
+    if ti.static(model.n_groups > 1 and model.solids):
+        acc += state.phi[j] * w_poly6(r2, model.h[None])  # a dissolving solid fades out
+    elif ti.static(model.n_groups > 1):
         acc += w_poly6(r2, model.h[None])
     else:
         acc += model.mass[0] * w_poly6(r2, model.h[None])
@@ -75,6 +77,19 @@ def viscosity_between(model: ti.template(), state: ti.template(), i, j):
 def pressure(model: ti.template(), g, rho):
     """Equation of state ``p = k (rho - rho_0)`` of group ``g``."""
     return model.k[g] * (rho - model.rho0[g])
+
+
+@ti.func
+def pressure_of(state: ti.template(), model: ti.template(), i):
+    """``p_i``; with solutes ``k (rho - rho_0 (1 + beta C_i))`` (see :mod:`taichi_sph.solutes`)."""
+    g = state.group[i]
+    p = ti.cast(0.0, float)
+    if ti.static(model.solutes):
+        rest = model.rho0[g] * (1.0 + model.expansion[g] * state.conc[i])
+        p = model.k[g] * (state.rho[i] - rest)
+    else:
+        p = pressure(model, g, state.rho[i])
+    return p
 
 
 @ti.func
@@ -105,7 +120,10 @@ def force_term(
                 v_j = -state.v[j]  # no slip: the image moves against its original
         push = -0.5 * p_sum * grad_w_spiky(x_ij, r, h)
         drag = mu_ij * lap_w_viscosity(r, h) * (v_j - state.v[i])
-        acc += state.vol[j] * (push + drag)
+        if ti.static(model.solids):
+            acc += (state.phi[j] * state.vol[j]) * (push + drag)
+        else:
+            acc += state.vol[j] * (push + drag)
 
 
 @ti.func
@@ -113,8 +131,11 @@ def derive_pressure_and_area(state: ti.template(), model: ti.template(), i):
     """``p_i = k (rho_i - rho_0)`` and ``vol_i = m_i / rho_i``: once per particle and step,
     not once per pair."""
     g = state.group[i]
-    state.p[i] = pressure(model, g, state.rho[i])
-    state.vol[i] = model.mass[g] / state.rho[i]
+    state.p[i] = pressure_of(state, model, i)
+    if ti.static(model.solids):  # a dissolved solid alone has no density and no area
+        state.vol[i] = model.mass[g] / state.rho[i] if state.rho[i] > 0 else 0.0
+    else:
+        state.vol[i] = model.mass[g] / state.rho[i]
 
 
 @ti.func

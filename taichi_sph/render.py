@@ -3,7 +3,10 @@
 No window and no graphics API: Taichi kernels splat every particle as a disc whose coverage
 falls linearly over one pixel at its rim, accumulate coverage-weighted colour per pixel, and
 compose the result over the background. A particle's colour is its liquid's colour lightened
-with speed: ``c = base + (1 - base) SPEED_LIGHTENING min(|v| / speed_scale, 1)``.
+with speed: ``c = base + (1 - base) SPEED_LIGHTENING min(|v| / speed_scale, 1)``; coloured by
+concentration, ``base`` first moves from the liquid's colour towards the concentration colour
+by ``min(C / concentration_scale, 1)``. A solid particle's disc shrinks with the square root of
+the fraction of it left, and a dissolved one is not drawn.
 """
 
 import numpy as np
@@ -44,6 +47,9 @@ class Renderer:
         background,
         wall_colour,
         obstacles=(),
+        colour_by="liquid",
+        concentration_colour="#f2f2f2",
+        concentration_scale=0.26,
     ):
         self.width, self.height = int(width), int(height)
         lo, hi = np.asarray(lower, float), np.asarray(upper, float)
@@ -68,6 +74,9 @@ class Renderer:
         pal = np.asarray(palette, dtype=np.float32).reshape(-1, 3)
         self.palette = ti.Vector.field(3, ti.f32, shape=len(pal))
         self.palette.from_numpy(pal)
+        self.by_concentration = colour_by == "concentration"
+        self.concentration_colour = parse_colour(concentration_colour)
+        self.concentration_scale = float(concentration_scale)
         self.colour_sum = ti.Vector.field(3, ti.f32, shape=(self.width, self.height))
         self.weight = ti.field(ti.f32, shape=(self.width, self.height))
         self.image = ti.Vector.field(3, ti.u8, shape=(self.height, self.width))
@@ -120,11 +129,16 @@ def _clear(r: ti.template()):
 
 @ti.kernel
 def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
-    rad = ti.static(r.radius_px)
     for i in range(n):
+        rad = ti.cast(r.radius_px, ti.f32)
         x = ti.cast(state.x[i], ti.f32)
         centre = ti.Vector([r.origin[0], r.origin[1]]) + (x - ti.Vector(r.lower)) * r.scale
         base = r.palette[state.group[i]]
+        if ti.static(state.solutes):
+            rad *= ti.sqrt(ti.cast(state.phi[i], ti.f32))  # a solid shrinks as it dissolves
+            if ti.static(r.by_concentration):
+                c = ti.cast(state.conc[i], ti.f32) / r.concentration_scale
+                base += (ti.Vector(r.concentration_colour) - base) * ti.min(c, 1.0)
         speed = ti.cast(state.v[i].norm(), ti.f32)
         light = SPEED_LIGHTENING * ti.min(speed / r.speed_scale, 1.0)
         colour = base + (1.0 - base) * light
@@ -135,7 +149,7 @@ def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
         for px, py in ti.ndrange((x0, x1 + 1), (y0, y1 + 1)):
             d = (ti.Vector([px + 0.5, py + 0.5]) - centre).norm()
             cover = ti.math.clamp(rad + 0.5 - d, 0.0, 1.0)
-            if cover > 0:
+            if rad > 0 and cover > 0:
                 ti.atomic_add(r.weight[px, py], cover)
                 ti.atomic_add(r.colour_sum[px, py], cover * colour)
 

@@ -82,6 +82,9 @@ def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
         background=r.background,
         wall_colour=r.wall_colour,
         obstacles=system.obstacles,
+        colour_by=r.colour_by,
+        concentration_colour=r.concentration_colour,
+        concentration_scale=r.concentration_scale,
     )
 
 

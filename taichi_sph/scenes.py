@@ -67,6 +67,12 @@ def liquid_groups(scene: SceneConfig) -> list[LiquidGroup]:
             particle_mass=liq.particle_mass,
             colour=liq.colour,
             numerical_viscosity=liq.numerical_viscosity,
+            diffusivity=liq.diffusivity,
+            solutal_expansion=liq.solutal_expansion,
+            concentration=liq.concentration,
+            solid=liq.solid,
+            saturation=liq.saturation,
+            dissolution_rate=liq.dissolution_rate,
         )
         for liq in scene.liquids
     ]

@@ -26,8 +26,9 @@ class ParticleState:
     chooses the float width, so vector results go through a field of the right width.
     """
 
-    def __init__(self, capacity: int):
+    def __init__(self, capacity: int, solutes: bool = False):
         self.capacity = int(capacity)
+        self.solutes = bool(solutes)
         self.x = ti.Vector.field(DIM, float)
         self.v = ti.Vector.field(DIM, float)
         self.a = ti.Vector.field(DIM, float)
@@ -44,8 +45,25 @@ class ParticleState:
         self.pid_buf = ti.field(ti.i32)
         self.scratch_i32 = ti.field(ti.i32)
         self.vector_sum = ti.Vector.field(DIM, float)
+        # with solutes (:mod:`taichi_sph.solutes`): concentration, the fraction of a solid
+        # particle left (1 for liquids), their rate of change, and the solids' flux scale
+        self.conc = ti.field(float)
+        self.phi = ti.field(float)
+        self.conc_buf = ti.field(float)
+        self.phi_buf = ti.field(float)
+        self.rate = ti.field(float)
+        self.flux_scale = ti.field(float)
         builder = ti.FieldsBuilder()
         builder.place(self.vector_sum)
+        solute_fields = (
+            self.conc,
+            self.phi,
+            self.conc_buf,
+            self.phi_buf,
+            self.rate,
+            self.flux_scale,
+        )
+        builder.dense(ti.i, self.capacity if self.solutes else 1).place(*solute_fields)
         for per_particle in (
             self.x,
             self.v,
@@ -76,7 +94,8 @@ class ParticleState:
         """Memory of all per-particle fields, in bytes per particle of capacity."""
         real = np.dtype(_np_real()).itemsize
         reordered = 3 * DIM * real + real + 4 + 4  # x v a rho group pid
-        return 2 * reordered + 2 * real + 4  # with their buffers, p vol, scratch_i32
+        solutes = 6 * real if self.solutes else 0  # conc phi, their buffers, rate, scale
+        return 2 * reordered + 2 * real + 4 + solutes  # with buffers, p vol, scratch_i32
 
 
 @ti.func
@@ -88,6 +107,9 @@ def gather_slot(state: ti.template(), k, old):
     state.rho_buf[k] = state.rho[old]
     state.group_buf[k] = state.group[old]
     state.pid_buf[k] = state.pid[old]
+    if ti.static(state.solutes):
+        state.conc_buf[k] = state.conc[old]
+        state.phi_buf[k] = state.phi[old]
 
 
 @ti.func
@@ -100,6 +122,9 @@ def adopt_buffers(state: ti.template(), n):
         state.rho[k] = state.rho_buf[k]
         state.group[k] = state.group_buf[k]
         state.pid[k] = state.pid_buf[k]
+        if ti.static(state.solutes):
+            state.conc[k] = state.conc_buf[k]
+            state.phi[k] = state.phi_buf[k]
 
 
 @ti.data_oriented
@@ -110,7 +135,10 @@ class Model:
     box walls ``lower``, ``upper`` (m). ``mirror_walls`` (fixed at construction, compiled in)
     makes the box walls act on the fluid through mirrored ghost particles (``no_slip``: the
     images move against their originals); ``consistent_pressure`` selects the opt-in pressure
-    term of :mod:`taichi_sph.physics`.
+    term of :mod:`taichi_sph.physics`; ``solutes`` compiles in the concentration, diffusion
+    and dissolution of :mod:`taichi_sph.solutes` (per group ``diffusivity`` in m^2/s, solutal
+    ``expansion``, ``solid`` flag, ``saturation`` concentration and ``dissolution`` rate in
+    m^2/s); ``solids`` (which implies ``solutes``) compiles in solid groups.
     """
 
     def __init__(
@@ -119,8 +147,12 @@ class Model:
         mirror_walls: bool = False,
         no_slip: bool = False,
         consistent_pressure: bool = False,
+        solutes: bool = False,
+        solids: bool = False,
     ):
         self.n_groups = int(n_groups)
+        self.solutes = bool(solutes) or bool(solids)
+        self.solids = bool(solids)
         self.consistent_pressure = bool(consistent_pressure)
         self.mirror_walls = bool(mirror_walls)
         self.no_slip = bool(no_slip)
@@ -128,12 +160,20 @@ class Model:
         self.rho0 = ti.field(float)
         self.k = ti.field(float)
         self.mu = ti.field(float)
+        self.diffusivity = ti.field(float)
+        self.expansion = ti.field(float)
+        self.solid = ti.field(ti.i32)
+        self.saturation = ti.field(float)
+        self.dissolution = ti.field(float)
         self.h = ti.field(float)
         self.gravity = ti.Vector.field(DIM, float)
         self.lower = ti.Vector.field(DIM, float)
         self.upper = ti.Vector.field(DIM, float)
         builder = ti.FieldsBuilder()
         builder.dense(ti.i, self.n_groups).place(self.mass, self.rho0, self.k, self.mu)
+        builder.dense(ti.i, self.n_groups).place(
+            self.diffusivity, self.expansion, self.solid, self.saturation, self.dissolution
+        )
         builder.place(self.h, self.gravity, self.lower, self.upper)
         self._tree = builder.finalize()
 
@@ -141,11 +181,16 @@ class Model:
         """Free the parameter fields."""
         self._tree.destroy()
 
-    def load(self, *, mass, rho0, k, mu, h: float, gravity, lower, upper) -> None:
+    def load(self, *, mass, rho0, k, mu, h: float, gravity, lower, upper, solutes=None) -> None:
         """Set every parameter: four arrays of shape (n_groups,), ``h``, and the vectors (2,)
-        ``gravity``, ``lower`` and ``upper``."""
+        ``gravity``, ``lower`` and ``upper``; ``solutes`` maps ``diffusivity``, ``expansion``,
+        ``solid``, ``saturation`` and ``dissolution`` to arrays (n_groups,)."""
         for fld, values in ((self.mass, mass), (self.rho0, rho0), (self.k, k), (self.mu, mu)):
             fld.from_numpy(np.asarray(values, dtype=np.float64).astype(_np_real()))
+        for name, values in (solutes or {}).items():
+            fld = getattr(self, name)
+            dtype = np.int32 if name == "solid" else _np_real()
+            fld.from_numpy(np.asarray(values, dtype=np.float64).astype(dtype))
         self.h[None] = float(h)
         self.gravity[None] = [float(g) for g in gravity]
         self.lower[None] = [float(c) for c in lower]

@@ -11,8 +11,9 @@ Integration and the walls act on each particle alone, so they share one loop.
 import taichi as ti
 
 from .boundaries import collide_all_one
-from .integrate import drift_one, kick_one
+from .integrate import integrate_one
 from .physics import acceleration_loop, density_loop
+from .solutes import is_mobile, solute_rates_loop
 from .spatial_hash import rebuild_hash
 
 
@@ -31,7 +32,9 @@ def fused_step(
     rebuild_hash(grid, state, n)
     density_loop(state, model, grid, n)
     acceleration_loop(state, model, grid, n)
+    if ti.static(model.solutes):
+        solute_rates_loop(state, model, grid, n, dt)
     for i in range(n):
-        kick_one(state, i, dt)
-        drift_one(state, i, dt)
-        collide_all_one(state, model, obstacles, i, restitution, dt)
+        integrate_one(state, model, i, dt)
+        if is_mobile(model, state, i):
+            collide_all_one(state, model, obstacles, i, restitution, dt)

@@ -87,11 +87,16 @@ class ParticleSystem:
         if len(set(names)) != len(names):
             raise ValueError(f"LiquidGroup names must be unique, got {names}")
         self._runtime = runtime.current()
+        self.solids = any(g.solid for g in self.groups)
+        self.solutes = self.solids or any(g.has_solutes for g in self.groups)
+        if all(g.solid for g in self.groups):
+            raise ValueError("a ParticleSystem needs at least one liquid (non-solid) group")
         self.obstacles = list(obstacles)
         self._obstacles = ObstacleTable(self.obstacles, h)
         self._pending_x: list[np.ndarray] = []
         self._pending_v: list[np.ndarray] = []
         self._pending_g: list[np.ndarray] = []
+        self._pending_c: list[np.ndarray] = []  # concentration (C, or phi for solids)
         self._masses = np.array(
             [np.nan if g.particle_mass is None else g.particle_mass for g in self.groups]
         )
@@ -127,8 +132,11 @@ class ParticleSystem:
         group: LiquidGroup | str | int,
         positions: np.ndarray,
         velocities: np.ndarray | None = None,
+        concentrations: np.ndarray | float | None = None,
     ) -> np.ndarray:
-        """Add particles of ``group`` at ``positions`` (M, 2) with ``velocities`` (M, 2) or rest.
+        """Add particles of ``group`` at ``positions`` (M, 2) with ``velocities`` (M, 2) or rest,
+        and ``concentrations`` (M,) or one value (default: the group's ``concentration``; a
+        solid group's particles start whole and hold no concentration).
 
         Returns their stable ids (M,). Positions must lie inside the domain.
         """
@@ -151,21 +159,30 @@ class ParticleSystem:
                 f"{int(blocked.sum())} particle(s) lie inside a box obstacle, "
                 f"e.g. {x[blocked][0].tolist()}"
             )
+        c = self.groups[g].concentration if concentrations is None else concentrations
+        c = np.broadcast_to(np.asarray(c, dtype=np.float64), (len(x),)).copy()
+        if not np.all((c >= 0) & (c <= 1)):
+            raise ValueError("concentrations must lie in [0, 1]")
+        if self.groups[g].solid:
+            c[:] = 1.0  # the whole of each solid particle is there
         if self._state is not None:
             self._pull_back()
         first = self._n + sum(len(p) for p in self._pending_x)
         self._pending_x.append(x)
         self._pending_v.append(v)
         self._pending_g.append(np.full(len(x), g, dtype=np.int32))
+        self._pending_c.append(c)
         return np.arange(first, first + len(x))
 
     def _pull_back(self) -> None:
         """Move live particles back to host arrays and free the fields (to grow them)."""
         x, v, g = self.positions(), self.velocities(), self.group_ids()
+        c = self._solute_column()
         self._free()
         self._pending_x.insert(0, x)
         self._pending_v.insert(0, v)
         self._pending_g.insert(0, g)
+        self._pending_c.insert(0, c)
         self._n = 0
 
     def _free(self) -> None:
@@ -183,16 +200,19 @@ class ParticleSystem:
         x = np.concatenate(self._pending_x) if self._pending_x else np.zeros((0, DIM))
         v = np.concatenate(self._pending_v) if self._pending_v else np.zeros((0, DIM))
         g = np.concatenate(self._pending_g) if self._pending_g else np.zeros(0, np.int32)
-        self._pending_x, self._pending_v, self._pending_g = [], [], []
+        c = np.concatenate(self._pending_c) if self._pending_c else np.zeros(0)
+        self._pending_x, self._pending_v, self._pending_g, self._pending_c = [], [], [], []
         n = len(x)
         real = np.float64 if self._runtime.precision == "f64" else np.float32
         cap = max(n, 1)
-        self._state = ParticleState(cap)
+        self._state = ParticleState(cap, solutes=self.solutes)
         self._model = Model(
             len(self.groups),
             mirror_walls=self.wall_model.startswith("mirror"),
             no_slip=self.wall_model == "mirror_no_slip",
             consistent_pressure=self.pressure_term == "consistent",
+            solutes=self.solutes,
+            solids=self.solids,
         )
         self._hash = SpatialHash(cap, self.lower, self.upper, self.smoothing_length)
         pad = cap - n
@@ -200,6 +220,12 @@ class ParticleSystem:
         self._state.v.from_numpy(np.pad(v, ((0, pad), (0, 0))).astype(real))
         self._state.group.from_numpy(np.pad(g, (0, pad)).astype(np.int32))
         self._state.pid.from_numpy(np.arange(cap, dtype=np.int32))
+        if self.solutes:
+            solid = np.array([gr.solid for gr in self.groups], dtype=bool)[g]
+            conc = np.pad(np.where(solid, 0.0, c), (0, pad)).astype(real)
+            phi = np.pad(np.where(solid, c, 1.0), (0, pad), constant_values=1.0).astype(real)
+            self._state.conc.from_numpy(conc)
+            self._state.phi.from_numpy(phi)
         self._n = n
         self._hash_current = False
         self._load_model(np.nan_to_num(self._masses, nan=0.0))
@@ -215,6 +241,13 @@ class ParticleSystem:
             gravity=self.gravity,
             lower=self.lower,
             upper=self.upper,
+            solutes={
+                "diffusivity": [gr.diffusivity for gr in self.groups],
+                "expansion": [gr.solutal_expansion for gr in self.groups],
+                "solid": [int(gr.solid) for gr in self.groups],
+                "saturation": [gr.saturation for gr in self.groups],
+                "dissolution": [gr.dissolution_rate for gr in self.groups],
+            },
         )
 
     def _resolve_masses(self, group_of: np.ndarray) -> None:
@@ -258,10 +291,14 @@ class ParticleSystem:
             compute_acceleration(self._state, self._model, self._hash, self._n)
 
     def symplectic_euler(self, dt: float) -> None:
-        """Phase 3: ``v += a dt``, then ``x += v dt`` with the new velocity."""
+        """Phase 3: ``v += a dt``, then ``x += v dt`` with the new velocity (solid particles
+        stay); with solutes, first their rates (:mod:`taichi_sph.solutes`, on the current
+        densities and hash), then ``C`` and the solids' fractions advance by ``dt``."""
+        if self.solutes:
+            self.rebuild_hash()
         self._ensure_ready()
         if self._n:
-            symplectic_euler(self._state, self._n, float(dt))
+            symplectic_euler(self._state, self._model, self._hash, self._n, float(dt))
         self._hash_current = False
 
     def wall_collision(self, dt: float) -> None:
@@ -338,6 +375,34 @@ class ParticleSystem:
     def densities(self) -> np.ndarray:
         """Densities (N,) in kg/m^2 from the last :meth:`compute_density`, by stable id."""
         return self._read("rho")
+
+    def concentrations(self) -> np.ndarray:
+        """Solute concentration ``C`` (N,) of every particle, by id (0 for solid particles
+        and for systems without solutes)."""
+        if not self.solutes:
+            return np.zeros(self.n_particles)
+        return self._read("conc")
+
+    def solid_fractions(self) -> np.ndarray:
+        """Fraction ``phi`` (N,) of each particle's solid left, by id (1 for liquid particles;
+        a solid particle at 0 has dissolved)."""
+        if not self.solutes:
+            return np.ones(self.n_particles)
+        return self._read("phi")
+
+    def _solute_column(self) -> np.ndarray:
+        """Per particle by id: ``phi`` for solid particles, ``C`` for liquid ones."""
+        if not self.solutes:
+            return np.zeros(self._n)
+        solid = np.array([gr.solid for gr in self.groups], dtype=bool)[self.group_ids()]
+        return np.where(solid, self.solid_fractions(), self.concentrations())
+
+    def total_solute(self) -> float:
+        """Solute mass (kg per unit depth), dissolved plus solid:
+        ``sum_liquid m C + sum_solid m phi``, summed in float64."""
+        self._ensure_ready()
+        masses = np.nan_to_num(self._masses)[self.group_ids()]
+        return float(np.sum(masses * self._solute_column().astype(np.float64)))
 
     def group_ids(self) -> np.ndarray:
         """Group index of every particle (N,), by stable id."""

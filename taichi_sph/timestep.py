@@ -3,7 +3,8 @@
 ``dt <= min(C_CFL h / c, C_VISC h^2 / nu, C_FORCE sqrt(h / |g|))`` with ``c = sqrt(k)``
 the largest sound speed and ``nu = mu_eff / rho_0`` the largest kinematic viscosity among the
 groups (``mu_eff`` includes the numerical viscosity): the usual weakly compressible SPH limits
-(Monaghan 1992; Morris, Fox & Zhu 1997).
+(Monaghan 1992; Morris, Fox & Zhu 1997); with solutes also ``dt <= C_DIFF h^2 / D`` for the
+largest diffusivity or dissolution rate (the explicit diffusion limit).
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ CFL_NUMBER = 0.25
 """Courant number on the sound speed: ``dt <= C_CFL h / c``."""
 VISCOUS_NUMBER = 0.125
 """Viscous diffusion number: ``dt <= C_VISC h^2 / nu`` (Morris et al. 1997)."""
+DIFFUSION_NUMBER = 0.1
+"""Explicit diffusion number: ``dt <= C_DIFF h^2 / D`` for the solute diffusivities and
+dissolution rates (:mod:`taichi_sph.solutes`)."""
 FORCE_NUMBER = 0.25
 """Body-force number: ``dt <= C_FORCE sqrt(h / |g|)`` (Monaghan 1992)."""
 MAX_MACH = 1.0
@@ -32,18 +36,25 @@ class StepLimit:
     acoustic: float
     viscous: float
     force: float
+    diffusive: float = math.inf
 
     @property
     def binding(self) -> str:
         """Name of the smallest limit."""
-        limits = {"acoustic": self.acoustic, "viscous": self.viscous, "force": self.force}
+        limits = {
+            "acoustic": self.acoustic,
+            "viscous": self.viscous,
+            "force": self.force,
+            "diffusive": self.diffusive,
+        }
         return min(limits, key=limits.get)
 
     def describe(self) -> str:
         """One line with the limit and its parts."""
+        diffusive = f", diffusive {self.diffusive:.4g} s" if math.isfinite(self.diffusive) else ""
         return (
             f"stable limit {self.dt:.4g} s ({self.binding}; acoustic {self.acoustic:.4g} s, "
-            f"viscous {self.viscous:.4g} s, force {self.force:.4g} s)"
+            f"viscous {self.viscous:.4g} s, force {self.force:.4g} s{diffusive})"
         )
 
 
@@ -58,7 +69,9 @@ def stable_step(
     acoustic = CFL_NUMBER * h / c
     viscous = VISCOUS_NUMBER * h * h / nu if nu > 0 else math.inf
     force = FORCE_NUMBER * math.sqrt(h / g_abs) if g_abs > 0 else math.inf
-    return StepLimit(min(acoustic, viscous, force), acoustic, viscous, force)
+    d = max(max(g.diffusivity, g.dissolution_rate) for g in groups)
+    diffusive = DIFFUSION_NUMBER * h * h / d if d > 0 else math.inf
+    return StepLimit(min(acoustic, viscous, force, diffusive), acoustic, viscous, force, diffusive)
 
 
 def max_speed(groups: Sequence[LiquidGroup]) -> float:

@@ -1,0 +1,153 @@
+"""Solutes: concentration, its diffusion, and solids that dissolve into the liquids around them.
+
+Every particle of a system with solutes carries a concentration ``C`` (mass of solute per mass
+of solution) and a fraction ``phi`` of its solid left (1 for liquid particles).
+
+Diffusion (Cleary & Monaghan 1999, J. Comput. Phys. 148, 227), between real neighbours of
+liquid groups, as solute mass exchanged per unit time::
+
+    Q_ij = V_i V_j (rho_i + rho_j) D_ij (C_j - C_i) F_ij,   m_i dC_i/dt = sum_j Q_ij
+    F_ij = -x_ij . grad W_spiky(x_ij) / (r_ij^2 + eta^2 h^2)  (>= 0)
+
+with ``V = m / rho`` the particle area and ``D_ij = 2 D_i D_j / (D_i + D_j)`` (zero when either
+liquid has ``D = 0``, so immiscible liquids exchange nothing and miscible ones mix across their
+interface). ``Q_ji = -Q_ij`` term by term (the same products in the same order), so the solute
+mass ``sum m_i C_i`` is conserved up to the rounding of the sums. Walls and the free surface let
+no solute through: wall images take no part (the sum over the missing neighbours is the
+zero-flux condition of the SPH Laplacian).
+
+Dissolution: a solid particle ``s`` of mass ``m_s phi_s`` (all solute) gives each liquid
+neighbour ``l`` the flux (a Noyes-Whitney law: proportional to the contact, which the pair sum
+measures, and to the undersaturation, zero at and above saturation)::
+
+    J_sl = phi_s V_s V_l rho_l k_s max(C_sat - C_l, 0) F_sl
+
+with ``k_s`` the solid's dissolution rate (m^2/s, a diffusivity across the contact film) and
+``C_sat`` its saturation concentration. Within a step a solid gives at most what it has left:
+all its fluxes are scaled by ``sigma_s = min(1, m_s phi_s / (dt sum_l J_sl))``, computed in a
+loop of its own before the fluxes, so gains and losses are the same numbers. A solid's weight
+in every pair sum (density, force, flux) is ``phi_s``, so as it dissolves the liquid flows into
+its place gradually and without a pressure shock; at ``phi_s = 0`` it is gone (not drawn,
+no weight). Solid particles do not move.
+
+The solution's reference density rises with its concentration,
+``rho_0(C) = rho_0 (1 + beta C)`` (``beta`` the liquid's solutal expansion, about 0.7 for salt
+in water), so brine sinks. The explicit diffusion limit ``dt <= 0.1 h^2 / D`` joins the other
+limits of :mod:`taichi_sph.timestep`.
+"""
+
+import taichi as ti
+
+from .smoothing import grad_w_spiky
+from .spatial_hash import for_each_neighbour
+
+DIFFUSION_ETA = 0.1
+"""``eta``: keeps ``F_ij`` finite for close pairs, as a fraction of ``h``."""
+
+
+@ti.func
+def contact_factor(x_ij, r, h):
+    """``F_ij = -x_ij . grad W / (r^2 + eta^2 h^2)`` (1/m^4), the pair weight of the
+    Laplacian."""
+    g = grad_w_spiky(x_ij, r, h)
+    return -x_ij.dot(g) / (r * r + DIFFUSION_ETA * DIFFUSION_ETA * h * h)
+
+
+@ti.func
+def harmonic(a, b):
+    """``2 a b / (a + b)``, zero when both are zero."""
+    out = ti.cast(0.0, float)
+    if a + b > 0:
+        out = 2.0 * a * b / (a + b)
+    return out
+
+
+@ti.func
+def dissolution_flux(state: ti.template(), model: ti.template(), s, q, f_sl):
+    """``J_sl`` (kg/s) from solid particle ``s`` to liquid particle ``q`` before scaling."""
+    gs = state.group[s]
+    under = ti.max(model.saturation[gs] - state.conc[q], 0.0)
+    return (
+        (state.phi[s] * state.vol[s] * state.vol[q])
+        * (state.rho[q] * model.dissolution[gs])
+        * (under * f_sl)
+    )
+
+
+@ti.func
+def _demand_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
+    if j != i and flip.min() > 0 and model.solid[state.group[j]] == 0:
+        h = model.h[None]
+        acc += dissolution_flux(state, model, i, j, contact_factor(x_ij, ti.sqrt(r2), h))
+
+
+@ti.func
+def _rate_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
+    """Solute mass per unit time into particle ``i`` from ``j``."""
+    if j != i and flip.min() > 0:
+        h = model.h[None]
+        gi = state.group[i]
+        gj = state.group[j]
+        solid_i = model.solid[gi]
+        solid_j = model.solid[gj]
+        if solid_i == 0 and solid_j == 0:
+            d_ij = harmonic(model.diffusivity[gi], model.diffusivity[gj])
+            f_ij = contact_factor(x_ij, ti.sqrt(r2), h)
+            sym = (state.vol[i] * state.vol[j]) * ((state.rho[i] + state.rho[j]) * d_ij)
+            acc += (sym * f_ij) * (state.conc[j] - state.conc[i])
+        elif solid_j != 0 and solid_i == 0:
+            f = contact_factor(x_ij, ti.sqrt(r2), h)
+            acc += state.flux_scale[j] * dissolution_flux(state, model, j, i, f)
+        elif solid_i != 0 and solid_j == 0:
+            f = contact_factor(x_ij, ti.sqrt(r2), h)
+            acc -= state.flux_scale[i] * dissolution_flux(state, model, i, j, f)
+
+
+@ti.func
+def solute_rates_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n, dt):
+    """``rate_i``: ``dC_i/dt`` of a liquid particle, ``d phi_i/dt`` of a solid one (the
+    densities and areas must be current). Needs ``dt`` for the solids' flux scale."""
+    if ti.static(model.solids):
+        for i in range(n):
+            scale = ti.cast(1.0, float)
+            if model.solid[state.group[i]] != 0:
+                demand = ti.cast(0.0, float)
+                for_each_neighbour(grid, state, model, i, _demand_term, demand)
+                have = model.mass[state.group[i]] * state.phi[i]
+                if demand * dt > have:
+                    scale = have / (demand * dt)
+            state.flux_scale[i] = scale
+    for i in range(n):
+        total = ti.cast(0.0, float)
+        for_each_neighbour(grid, state, model, i, _rate_term, total)
+        state.rate[i] = total / model.mass[state.group[i]]
+
+
+@ti.func
+def advance_one(state: ti.template(), model: ti.template(), i, dt):
+    """``C += rate dt`` for a liquid particle, ``phi = max(0, phi + rate dt)`` for a solid."""
+    if model.solid[state.group[i]] != 0:
+        state.phi[i] = ti.max(0.0, state.phi[i] + state.rate[i] * dt)
+    else:
+        state.conc[i] += state.rate[i] * dt
+
+
+@ti.func
+def is_mobile(model: ti.template(), state: ti.template(), i):
+    """False for a particle of a solid group (solids do not move)."""
+    mobile = True
+    if ti.static(model.solids):
+        mobile = model.solid[state.group[i]] == 0
+    return mobile
+
+
+@ti.kernel
+def compute_solute_rates(
+    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32, dt: float
+):
+    """:func:`solute_rates_loop` alone."""
+    solute_rates_loop(state, model, grid, n, dt)
