@@ -146,6 +146,12 @@ def pressure_and_area(state: ti.template(), model: ti.template(), n):
         derive_pressure_and_area(state, model, i)
 
 
+@ti.kernel
+def pressure_and_area_kernel(state: ti.template(), model: ti.template(), n: ti.i32):
+    """:func:`pressure_and_area` alone."""
+    pressure_and_area(state, model, n)
+
+
 @ti.func
 def density_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n):
     """``rho_i`` for the ``n`` live particles (the hash must be current), with the pressure

@@ -9,12 +9,16 @@ liquid groups, as solute mass exchanged per unit time::
     Q_ij = V_i V_j (rho_i + rho_j) D_ij (C_j - C_i) F_ij,   m_i dC_i/dt = sum_j Q_ij
     F_ij = -x_ij . grad W_spiky(x_ij) / (r_ij^2 + eta^2 h^2)  (>= 0)
 
-with ``V = m / rho`` the particle area and ``D_ij = 2 D_i D_j / (D_i + D_j)`` (zero when either
-liquid has ``D = 0``, so immiscible liquids exchange nothing and miscible ones mix across their
-interface). ``Q_ji = -Q_ij`` term by term (the same products in the same order), so the solute
-mass ``sum m_i C_i`` is conserved up to the rounding of the sums. Walls and the free surface let
-no solute through: wall images take no part (the sum over the missing neighbours is the
-zero-flux condition of the SPH Laplacian).
+with ``V = m / rho`` the particle area and ``D_ij = 2 D_i D_j / (D_i + D_j) / M`` (zero when
+either liquid has ``D = 0``, so immiscible liquids exchange nothing and miscible ones mix
+across their interface). ``M`` is the discrete moment of this Laplacian on the initial
+particles, ``M = median_i sum_j V_j (rho_i + rho_j) / rho_i F_ij r_ij^2 / 4`` (1 for an exact
+Laplacian; about 0.8 at ``h = 2.1`` spacings), so that the solute spreads at the given ``D``
+rather than at ``M D``; it is a constant, so conservation is untouched. ``Q_ji = -Q_ij`` term
+by term (the same products in the same order), so the solute mass ``sum m_i C_i`` is
+conserved up to the rounding of the sums. Walls and the free surface let no solute through:
+wall images take no part (the sum over the missing neighbours is the zero-flux condition of
+the SPH Laplacian).
 
 Dissolution: a solid particle ``s`` of mass ``m_s phi_s`` (all solute) gives each liquid
 neighbour ``l`` the flux (a Noyes-Whitney law: proportional to the contact, which the pair sum
@@ -43,6 +47,9 @@ from .spatial_hash import for_each_neighbour
 
 DIFFUSION_ETA = 0.1
 """``eta``: keeps ``F_ij`` finite for close pairs, as a fraction of ``h``."""
+LAPLACIAN_MOMENT_EXACT = 4.0
+"""``sum_j V_j (rho_i + rho_j) / rho_i F_ij r_ij^2`` of an exact Laplacian in 2D
+(``lap |x|^2 = 4``)."""
 
 
 @ti.func
@@ -69,7 +76,7 @@ def dissolution_flux(state: ti.template(), model: ti.template(), s, q, f_sl):
     under = ti.max(model.saturation[gs] - state.conc[q], 0.0)
     return (
         (state.phi[s] * state.vol[s] * state.vol[q])
-        * (state.rho[q] * model.dissolution[gs])
+        * (state.rho[q] * (model.dissolution[gs] * model.laplacian_scale[None]))
         * (under * f_sl)
     )
 
@@ -96,6 +103,7 @@ def _rate_term(
         solid_j = model.solid[gj]
         if solid_i == 0 and solid_j == 0:
             d_ij = harmonic(model.diffusivity[gi], model.diffusivity[gj])
+            d_ij *= model.laplacian_scale[None]
             f_ij = contact_factor(x_ij, ti.sqrt(r2), h)
             sym = (state.vol[i] * state.vol[j]) * ((state.rho[i] + state.rho[j]) * d_ij)
             acc += (sym * f_ij) * (state.conc[j] - state.conc[i])
@@ -143,6 +151,25 @@ def is_mobile(model: ti.template(), state: ti.template(), i):
     if ti.static(model.solids):
         mobile = model.solid[state.group[i]] == 0
     return mobile
+
+
+@ti.func
+def _moment_term(
+    state: ti.template(), model: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+):
+    if j != i and flip.min() > 0:
+        f_ij = contact_factor(x_ij, ti.sqrt(r2), model.h[None])
+        acc += state.vol[j] * (state.rho[i] + state.rho[j]) / state.rho[i] * f_ij * r2
+
+
+@ti.kernel
+def laplacian_moments(state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32):
+    """Each particle's Laplacian moment ``M_i`` (see the module text) into ``state.rate``
+    (densities and areas must be current)."""
+    for i in range(n):
+        total = ti.cast(0.0, float)
+        for_each_neighbour(grid, state, model, i, _moment_term, total)
+        state.rate[i] = total / LAPLACIAN_MOMENT_EXACT
 
 
 @ti.kernel

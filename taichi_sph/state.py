@@ -165,6 +165,7 @@ class Model:
         self.solid = ti.field(ti.i32)
         self.saturation = ti.field(float)
         self.dissolution = ti.field(float)
+        self.laplacian_scale = ti.field(float)
         self.h = ti.field(float)
         self.gravity = ti.Vector.field(DIM, float)
         self.lower = ti.Vector.field(DIM, float)
@@ -174,7 +175,7 @@ class Model:
         builder.dense(ti.i, self.n_groups).place(
             self.diffusivity, self.expansion, self.solid, self.saturation, self.dissolution
         )
-        builder.place(self.h, self.gravity, self.lower, self.upper)
+        builder.place(self.h, self.gravity, self.lower, self.upper, self.laplacian_scale)
         self._tree = builder.finalize()
 
     def destroy(self) -> None:
@@ -192,6 +193,7 @@ class Model:
             dtype = np.int32 if name == "solid" else _np_real()
             fld.from_numpy(np.asarray(values, dtype=np.float64).astype(dtype))
         self.h[None] = float(h)
+        self.laplacian_scale[None] = 1.0
         self.gravity[None] = [float(g) for g in gravity]
         self.lower[None] = [float(c) for c in lower]
         self.upper[None] = [float(c) for c in upper]

@@ -13,7 +13,8 @@ from .integrate import symplectic_euler
 from .liquid import Liquid, LiquidGroup
 from .masses import fit_masses
 from .obstacles import Obstacle, ObstacleTable
-from .physics import compute_acceleration, compute_density, floor_force
+from .physics import compute_acceleration, compute_density, floor_force, pressure_and_area_kernel
+from .solutes import laplacian_moments
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
 from .stepper import fused_step
@@ -105,6 +106,7 @@ class ParticleSystem:
         self._model: Model | None = None
         self._hash: SpatialHash | None = None
         self._hash_current = False
+        self._laplacian_scale: float | None = None
 
     # -- building ---------------------------------------------------------------------------
 
@@ -230,6 +232,8 @@ class ParticleSystem:
         self._hash_current = False
         self._load_model(np.nan_to_num(self._masses, nan=0.0))
         self._resolve_masses(g)
+        if self.solutes:
+            self._calibrate_laplacian(g)
 
     def _load_model(self, masses: np.ndarray) -> None:
         self._model.load(
@@ -263,6 +267,19 @@ class ParticleSystem:
         rho0 = np.array([g.reference_density for g in self.groups])
         self._masses = fit_masses(delta[:, None] * own, group_of, rho0, self._masses)
         self._load_model(np.nan_to_num(self._masses, nan=0.0))
+
+    def _calibrate_laplacian(self, group_of: np.ndarray) -> None:
+        """Set the solute Laplacian's scale ``1 / M`` from the initial liquid particles
+        (:mod:`taichi_sph.solutes`); kept from the first build of the system."""
+        if self._laplacian_scale is None:
+            self.compute_density()
+            pressure_and_area_kernel(self._state, self._model, self._n)
+            laplacian_moments(self._state, self._model, self._hash, self._n)
+            moments = self._by_id(self._state.rate.to_numpy()[: self._n]).astype(np.float64)
+            liquid = ~np.array([gr.solid for gr in self.groups], dtype=bool)[group_of]
+            median = float(np.median(moments[liquid])) if np.any(liquid) else 1.0
+            self._laplacian_scale = 1.0 / median if median > 0 else 1.0
+        self._model.laplacian_scale[None] = self._laplacian_scale
 
     def _density_by_id(self) -> np.ndarray:
         self.compute_density()
