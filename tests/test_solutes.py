@@ -1,0 +1,154 @@
+"""Solutes: diffusion against the error function, conservation, saturation, no-op cases."""
+
+import math
+
+import numpy as np
+import pytest
+
+from taichi_sph import LiquidGroup, ParticleSystem
+
+DX = 0.005
+
+
+def lattice(nx, ny, x0=0.0, y0=0.0, dx=DX):
+    xs, ys = np.meshgrid(x0 + (np.arange(nx) + 0.5) * dx, y0 + (np.arange(ny) + 0.5) * dx)
+    return np.stack([xs.ravel(), ys.ravel()], axis=1)
+
+
+def run(system, seconds, dt=None):
+    dt = dt or system.stable_step().dt
+    steps = int(math.ceil(seconds / dt - 1e-9))
+    for _ in range(steps):
+        system.step(dt)
+    return steps * dt
+
+
+def test_diffusion_of_a_step_follows_the_error_function(ti_f64):
+    """A concentration step in a liquid at rest without gravity spreads as
+    ``C = erfc((x - x0) / (2 sqrt(D t))) / 2``: within 5 % of the step at two times."""
+    d = 1e-4
+    water = LiquidGroup(
+        name="w", reference_density=1000.0, bulk_modulus=10.0, viscosity=0.5, diffusivity=d
+    )
+    system = ParticleSystem(
+        domain=((0, 0), (0.4, 0.1)),
+        smoothing_length=2.1 * DX,
+        groups=[water],
+        gravity=(0.0, 0.0),
+        wall_model="mirror",
+    )
+    x = lattice(80, 20)
+    system.add_particles(0, x, concentrations=(x[:, 0] < 0.2).astype(float))
+    t = 0.0
+    for target in (0.4, 1.0):
+        t += run(system, target - t)
+        p, c = system.positions(), system.concentrations()
+        exact = np.array([0.5 * math.erfc((xx - 0.2) / (2 * math.sqrt(d * t))) for xx in p[:, 0]])
+        assert np.max(np.abs(c - exact)) <= 0.05, (t, np.max(np.abs(c - exact)))
+        assert np.sqrt(np.mean((c - exact) ** 2)) <= 0.01
+    # and it did spread: the profile is far from the initial step
+    assert np.max(np.abs(c - (x[:, 0] < 0.2))) > 0.3
+
+
+def salt_tank(saturated=False, dissolution_rate=2e-4, expansion=0.7):
+    water = LiquidGroup(
+        name="water",
+        reference_density=1000.0,
+        bulk_modulus=200.0,
+        viscosity=0.5,
+        numerical_viscosity=0.12,
+        diffusivity=5e-5,
+        solutal_expansion=expansion,
+        concentration=0.26 if saturated else 0.0,
+    )
+    salt = LiquidGroup(
+        name="salt",
+        reference_density=2160.0,
+        bulk_modulus=200.0,
+        viscosity=0.5,
+        solid=True,
+        saturation=0.26,
+        dissolution_rate=dissolution_rate,
+    )
+    dx = 0.01
+    system = ParticleSystem(
+        domain=((0, 0), (0.3, 0.25)),
+        smoothing_length=2.1 * dx,
+        groups=[water, salt],
+        wall_model="mirror",
+    )
+    x = lattice(30, 20, dx=dx)
+    block = (x[:, 0] > 0.1) & (x[:, 0] < 0.2) & (x[:, 1] < 0.05)
+    system.add_particles(0, x[~block])
+    system.add_particles(1, x[block])
+    return system
+
+
+def test_salt_dissolves_and_the_solute_is_conserved(ti_f64):
+    system = salt_tank()
+    solid = system.group_ids() == 1
+    start = system.total_solute()
+    solid_start = system.solid_fractions()[solid].sum()
+    run(system, 1.0)
+    assert system.non_finite_count() == 0
+    assert abs(system.total_solute() / start - 1) <= 1e-6
+    c = system.concentrations()[~solid]
+    assert c.max() > 0.05 and c.min() >= 0 and c.max() <= 0.26 + 1e-9
+    assert system.solid_fractions()[solid].sum() < solid_start  # some salt has gone
+    brine = c > 0.01
+    assert system.positions()[~solid][brine, 1].mean() < 0.1  # the brine stays low
+
+
+def test_a_solid_in_saturated_liquid_keeps_its_mass(ti_f64):
+    system = salt_tank(saturated=True)
+    solid = system.group_ids() == 1
+    before = system.solid_fractions()[solid].copy()
+    run(system, 0.5)
+    assert np.array_equal(system.solid_fractions()[solid], before)
+
+
+def test_without_diffusion_or_solids_every_concentration_stays(ti_f32):
+    water = LiquidGroup(
+        name="w",
+        reference_density=1000.0,
+        bulk_modulus=100.0,
+        viscosity=1.0,
+        solutal_expansion=0.7,  # solutes on, but nothing moves them
+    )
+    system = ParticleSystem(domain=((0, 0), (0.2, 0.2)), smoothing_length=2.1 * DX, groups=[water])
+    x = lattice(40, 20)
+    c0 = np.random.default_rng(3).uniform(0, 0.3, len(x))
+    system.add_particles(0, x, concentrations=c0)
+    run(system, 0.2)
+    assert system.max_speed() > 0  # the liquid did move
+    assert np.array_equal(system.concentrations(), c0.astype(np.float32))
+
+
+@pytest.mark.parametrize("wall_model", ["reflect", "mirror"])
+def test_solutes_without_expansion_leave_the_flow_unchanged(ti_f32, wall_model):
+    """A diffusing concentration with beta = 0 changes no position or velocity bit."""
+
+    def column(**solutes):
+        water = LiquidGroup(
+            name="w", reference_density=1000.0, bulk_modulus=200.0, viscosity=2.0, **solutes
+        )
+        system = ParticleSystem(
+            domain=((0, 0), (0.4, 0.3)),
+            smoothing_length=2.1 * DX,
+            groups=[water],
+            wall_model=wall_model,
+        )
+        x = lattice(20, 40)
+        system.add_particles(0, x, concentrations=(x[:, 1] < 0.1).astype(float))
+        return system
+
+    plain, dissolving = column(), column(diffusivity=1e-4)
+    assert dissolving.solutes and not plain.solutes
+    dt = min(plain.stable_step().dt, dissolving.stable_step().dt)
+    for system in (plain, dissolving):
+        for _ in range(300):
+            system.step(dt)
+    assert np.array_equal(plain.positions(), dissolving.positions())
+    assert np.array_equal(plain.velocities(), dissolving.velocities())
+    c = dissolving.concentrations()
+    assert np.count_nonzero((c > 0) & (c < 1)) > 50  # the solute did diffuse meanwhile
