@@ -57,7 +57,7 @@ def density_term(
     elif ti.static(model.n_groups > 1):
         acc += w_poly6(r2, model.h[None])
     else:
-        acc += model.mass[0] * w_poly6(r2, model.h[None])
+        acc += particle_mass(state, model, j) * w_poly6(r2, model.h[None])
 
 
 @ti.func
@@ -71,6 +71,20 @@ def viscosity_between(model: ti.template(), state: ti.template(), i, j):
         if mu_i + mu_j > 0:
             mu_ij = 2.0 * mu_i * mu_j / (mu_i + mu_j)
     return mu_ij
+
+
+@ti.func
+def particle_mass(state: ti.template(), model: ti.template(), j):
+    """Mass of particle ``j``: its group's ``m``; with solutes ``m (1 + beta C_j)``, so that a
+    particle keeps its volume while its density follows ``rho_0 (1 + beta C)`` and brine is
+    heavier than water (see :mod:`taichi_sph.solutes`). A compile-time ``m_0`` for one group
+    without solutes."""
+    m = model.mass[0]
+    if ti.static(model.solutes):
+        m = state.mass[j]  # kept up to date by taichi_sph.solutes.advance_one
+    elif ti.static(model.n_groups > 1):
+        m = model.mass[state.group[j]]
+    return m
 
 
 @ti.func
@@ -130,12 +144,11 @@ def force_term(
 def derive_pressure_and_area(state: ti.template(), model: ti.template(), i):
     """``p_i = k (rho_i - rho_0)`` and ``vol_i = m_i / rho_i``: once per particle and step,
     not once per pair."""
-    g = state.group[i]
     state.p[i] = pressure_of(state, model, i)
     if ti.static(model.solids):  # a dissolved solid alone has no density and no area
-        state.vol[i] = model.mass[g] / state.rho[i] if state.rho[i] > 0 else 0.0
+        state.vol[i] = particle_mass(state, model, i) / state.rho[i] if state.rho[i] > 0 else 0.0
     else:
-        state.vol[i] = model.mass[g] / state.rho[i]
+        state.vol[i] = particle_mass(state, model, i) / state.rho[i]
 
 
 @ti.func
@@ -161,7 +174,7 @@ def density_loop(state: ti.template(), model: ti.template(), grid: ti.template()
         rho = ti.cast(0.0, float)
         for_each_neighbour(grid, state, model, i, density_term, rho)
         if ti.static(model.n_groups > 1):
-            rho *= model.mass[state.group[i]]
+            rho *= particle_mass(state, model, i)
         state.rho[i] = rho
         derive_pressure_and_area(state, model, i)
 

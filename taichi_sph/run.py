@@ -152,12 +152,16 @@ def run_scene(
 
 
 def final_layering(scene: SceneConfig, system: ParticleSystem) -> Layering | None:
-    """:func:`~taichi_sph.layering.layering` of a system of several liquids, else None."""
-    if len(system.groups) < 2 or system.non_finite_count():
+    """:func:`~taichi_sph.layering.layering` of the liquids (solid groups left out) of a
+    system of several liquids, else None."""
+    liquids = [k for k, g in enumerate(system.groups) if not g.solid]
+    if len(liquids) < 2 or system.non_finite_count():
         return None
+    groups = system.group_ids()
+    keep = np.isin(groups, liquids)
     return layering(
-        system.positions(),
-        system.group_ids(),
+        system.positions()[keep],
+        groups[keep],
         [g.name for g in system.groups],
         [g.reference_density for g in system.groups],
         scene.simulation.particle_spacing,

@@ -34,9 +34,14 @@ in every pair sum (density, force, flux) is ``phi_s``, so as it dissolves the li
 its place gradually and without a pressure shock; at ``phi_s = 0`` it is gone (not drawn,
 no weight). Solid particles do not move.
 
-The solution's reference density rises with its concentration,
-``rho_0(C) = rho_0 (1 + beta C)`` (``beta`` the liquid's solutal expansion, about 0.7 for salt
-in water), so brine sinks. The explicit diffusion limit ``dt <= 0.1 h^2 / D`` joins the other
+The solution's reference density rises with its concentration, ``rho_0(C) = rho_0 (1 + beta C)``
+(``beta`` the liquid's solutal expansion, about 0.7 for salt in water), and so does the
+particle's mass, ``m_i = m (1 + beta C_i)`` (:func:`taichi_sph.physics.particle_mass`): a
+particle keeps its volume and gets heavier, so brine sinks by its weight (a density law in the
+equation of state alone, with fixed masses, would only pack brine particles closer, which a thin
+layer of brine hardly feels). The solute mass itself is ``m C_i`` with the group's ``m``, the
+quantity the fluxes conserve; the added mass ``beta m C_i`` is the approximation of a solution
+whose volume does not change. The explicit diffusion limit ``dt <= 0.1 h^2 / D`` joins the other
 limits of :mod:`taichi_sph.timestep`.
 """
 
@@ -137,11 +142,22 @@ def solute_rates_loop(state: ti.template(), model: ti.template(), grid: ti.templ
 
 @ti.func
 def advance_one(state: ti.template(), model: ti.template(), i, dt):
-    """``C += rate dt`` for a liquid particle, ``phi = max(0, phi + rate dt)`` for a solid."""
-    if model.solid[state.group[i]] != 0:
+    """``C += rate dt`` and ``m = m_g (1 + beta C)`` for a liquid particle,
+    ``phi = max(0, phi + rate dt)`` for a solid."""
+    g = state.group[i]
+    if model.solid[g] != 0:
         state.phi[i] = ti.max(0.0, state.phi[i] + state.rate[i] * dt)
     else:
         state.conc[i] += state.rate[i] * dt
+        state.mass[i] = model.mass[g] * (1.0 + model.expansion[g] * state.conc[i])
+
+
+@ti.kernel
+def refresh_masses(state: ti.template(), model: ti.template(), n: ti.i32):
+    """``m_i = m_g (1 + beta C_i)`` for every particle (after the masses are set or fitted)."""
+    for i in range(n):
+        g = state.group[i]
+        state.mass[i] = model.mass[g] * (1.0 + model.expansion[g] * state.conc[i])
 
 
 @ti.func

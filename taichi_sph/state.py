@@ -46,13 +46,16 @@ class ParticleState:
         self.scratch_i32 = ti.field(ti.i32)
         self.vector_sum = ti.Vector.field(DIM, float)
         # with solutes (:mod:`taichi_sph.solutes`): concentration, the fraction of a solid
-        # particle left (1 for liquids), their rate of change, and the solids' flux scale
+        # particle left (1 for liquids), their rate of change, the solids' flux scale, and
+        # each particle's mass m (1 + beta C) (kept per particle, updated with C)
         self.conc = ti.field(float)
         self.phi = ti.field(float)
         self.conc_buf = ti.field(float)
         self.phi_buf = ti.field(float)
         self.rate = ti.field(float)
         self.flux_scale = ti.field(float)
+        self.mass = ti.field(float)
+        self.mass_buf = ti.field(float)
         builder = ti.FieldsBuilder()
         builder.place(self.vector_sum)
         solute_fields = (
@@ -62,6 +65,8 @@ class ParticleState:
             self.phi_buf,
             self.rate,
             self.flux_scale,
+            self.mass,
+            self.mass_buf,
         )
         builder.dense(ti.i, self.capacity if self.solutes else 1).place(*solute_fields)
         for per_particle in (
@@ -94,7 +99,7 @@ class ParticleState:
         """Memory of all per-particle fields, in bytes per particle of capacity."""
         real = np.dtype(_np_real()).itemsize
         reordered = 3 * DIM * real + real + 4 + 4  # x v a rho group pid
-        solutes = 6 * real if self.solutes else 0  # conc phi, their buffers, rate, scale
+        solutes = 8 * real if self.solutes else 0  # conc phi mass, buffers, rate, scale
         return 2 * reordered + 2 * real + 4 + solutes  # with buffers, p vol, scratch_i32
 
 
@@ -110,6 +115,7 @@ def gather_slot(state: ti.template(), k, old):
     if ti.static(state.solutes):
         state.conc_buf[k] = state.conc[old]
         state.phi_buf[k] = state.phi[old]
+        state.mass_buf[k] = state.mass[old]
 
 
 @ti.func
@@ -125,6 +131,7 @@ def adopt_buffers(state: ti.template(), n):
         if ti.static(state.solutes):
             state.conc[k] = state.conc_buf[k]
             state.phi[k] = state.phi_buf[k]
+            state.mass[k] = state.mass_buf[k]
 
 
 @ti.data_oriented

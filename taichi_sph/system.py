@@ -14,7 +14,7 @@ from .liquid import Liquid, LiquidGroup
 from .masses import fit_masses
 from .obstacles import Obstacle, ObstacleTable
 from .physics import compute_acceleration, compute_density, floor_force, pressure_and_area_kernel
-from .solutes import laplacian_moments
+from .solutes import laplacian_moments, refresh_masses
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
 from .stepper import fused_step
@@ -236,6 +236,11 @@ class ParticleSystem:
             self._calibrate_laplacian(g)
 
     def _load_model(self, masses: np.ndarray) -> None:
+        self._load_parameters(masses)
+        if self.solutes and self._n:
+            refresh_masses(self._state, self._model, self._n)
+
+    def _load_parameters(self, masses: np.ndarray) -> None:
         self._model.load(
             mass=masses,
             rho0=[gr.reference_density for gr in self.groups],
