@@ -24,15 +24,16 @@ Dissolution: a solid particle ``s`` of mass ``m_s phi_s`` (all solute) gives eac
 neighbour ``l`` the flux (a Noyes-Whitney law: proportional to the contact, which the pair sum
 measures, and to the undersaturation, zero at and above saturation)::
 
-    J_sl = phi_s V_s V_l rho_l k_s max(C_sat - C_l, 0) F_sl
+    J_sl = sqrt(phi_s) V_s V_l rho_l k_s max(C_sat - C_l, 0) F_sl
 
-with ``k_s`` the solid's dissolution rate (m^2/s, a diffusivity across the contact film) and
-``C_sat`` its saturation concentration. Within a step a solid gives at most what it has left:
-all its fluxes are scaled by ``sigma_s = min(1, m_s phi_s / (dt sum_l J_sl))``, computed in a
-loop of its own before the fluxes, so gains and losses are the same numbers. A solid's weight
-in every pair sum (density, force, flux) is ``phi_s``, so as it dissolves the liquid flows into
-its place gradually and without a pressure shock; at ``phi_s = 0`` it is gone (not drawn,
-no weight). Solid particles do not move.
+(``sqrt(phi_s)``: the perimeter of a grain whose area has shrunk to ``phi_s``, so that a grain
+dissolves away in a finite time) with ``k_s`` the solid's dissolution rate (m^2/s, a diffusivity
+across the contact film) and ``C_sat`` its saturation concentration. Within a step a solid gives
+at most what it has left: all its fluxes are scaled by ``sigma_s = min(1, m_s phi_s / (dt sum_l
+J_sl))``, computed in a loop of its own before the fluxes, so gains and losses are the same
+numbers. A solid's weight in every pair sum (density, force, flux) is ``phi_s``, so as it
+dissolves the liquid flows into its place gradually and without a pressure shock; below
+``SOLID_GONE`` it is gone (``phi_s = 0``: not drawn, no weight). Solid particles do not move.
 
 The solution's reference density rises with its concentration, ``rho_0(C) = rho_0 (1 + beta C)``
 (``beta`` the liquid's solutal expansion, about 0.7 for salt in water), and so does the
@@ -52,6 +53,8 @@ from .spatial_hash import for_each_neighbour
 
 DIFFUSION_ETA = 0.1
 """``eta``: keeps ``F_ij`` finite for close pairs, as a fraction of ``h``."""
+SOLID_GONE = 1e-12
+"""A solid particle with less than this fraction of its solute left has dissolved (phi = 0)."""
 LAPLACIAN_MOMENT_EXACT = 4.0
 """``sum_j V_j (rho_i + rho_j) / rho_i F_ij r_ij^2`` of an exact Laplacian in 2D
 (``lap |x|^2 = 4``)."""
@@ -80,7 +83,7 @@ def dissolution_flux(state: ti.template(), model: ti.template(), s, q, f_sl):
     gs = state.group[s]
     under = ti.max(model.saturation[gs] - state.conc[q], 0.0)
     return (
-        (state.phi[s] * state.vol[s] * state.vol[q])
+        (ti.sqrt(state.phi[s]) * state.vol[s] * state.vol[q])
         * (state.rho[q] * (model.dissolution[gs] * model.laplacian_scale[None]))
         * (under * f_sl)
     )
@@ -146,7 +149,8 @@ def advance_one(state: ti.template(), model: ti.template(), i, dt):
     ``phi = max(0, phi + rate dt)`` for a solid."""
     g = state.group[i]
     if model.solid[g] != 0:
-        state.phi[i] = ti.max(0.0, state.phi[i] + state.rate[i] * dt)
+        phi = state.phi[i] + state.rate[i] * dt
+        state.phi[i] = phi if phi > SOLID_GONE else 0.0
     else:
         state.conc[i] += state.rate[i] * dt
         state.mass[i] = model.mass[g] * (1.0 + model.expansion[g] * state.conc[i])

@@ -152,3 +152,77 @@ def test_solutes_without_expansion_leave_the_flow_unchanged(ti_f32, wall_model):
     assert np.array_equal(plain.velocities(), dissolving.velocities())
     c = dissolving.concentrations()
     assert np.count_nonzero((c > 0) & (c < 1)) > 50  # the solute did diffuse meanwhile
+
+
+def test_a_grain_dissolves_away_and_the_liquid_fills_its_place_smoothly(ti_f64):
+    """A grain of salt (two particles) dissolving fast in a tank at rest: it is used up,
+    the solute it held is in the water, and nothing in the tank moves faster than a small
+    fraction of sqrt(g D) while the water fills its place (no pressure shock)."""
+    system = salt_tank(dissolution_rate=2e-3)
+    solid = system.group_ids() == 1
+    x = system.positions()
+    keep_solid = solid & (np.abs(x[:, 0] - 0.15) < 0.01) & (x[:, 1] < 0.01)
+    water = LiquidGroup(
+        name="water",
+        reference_density=1000.0,
+        bulk_modulus=200.0,
+        viscosity=0.5,
+        numerical_viscosity=0.12,
+        diffusivity=2e-4,
+        solutal_expansion=0.7,
+    )
+    grain = ParticleSystem(
+        domain=((0, 0), (0.3, 0.25)),
+        smoothing_length=system.smoothing_length,
+        groups=[water, system.groups[1]],
+        wall_model="mirror",
+    )
+    grain.add_particles(0, x[~keep_solid])
+    grain.add_particles(1, x[keep_solid])
+    start = grain.total_solute()
+    top = 0.0
+    settle = run(grain, 0.3)  # the tank's own start-up motion first
+    assert settle > 0
+    for _ in range(80):
+        run(grain, 0.1)
+        top = max(top, grain.max_speed())
+        phi = grain.solid_fractions()[grain.group_ids() == 1]
+        if np.all(phi == 0.0):
+            break
+    assert np.all(phi == 0.0)  # used up: gone
+    assert abs(grain.total_solute() / start - 1) <= 1e-6
+    assert top < 0.05 * math.sqrt(9.81 * 0.2)
+
+
+def test_miscible_liquids_exchange_solute_and_immiscible_ones_do_not(ti_f64):
+    def pair(d_other):
+        dyed = LiquidGroup(
+            name="dyed",
+            reference_density=1000.0,
+            bulk_modulus=10.0,
+            viscosity=0.5,
+            diffusivity=1e-4,
+            concentration=1.0,
+        )
+        other = LiquidGroup(
+            name="other",
+            reference_density=1000.0,
+            bulk_modulus=10.0,
+            viscosity=0.5,
+            diffusivity=d_other,
+        )
+        system = ParticleSystem(
+            domain=((0, 0), (0.2, 0.1)),
+            smoothing_length=2.1 * DX,
+            groups=[dyed, other],
+            gravity=(0.0, 0.0),
+            wall_model="mirror",
+        )
+        x = lattice(40, 20)
+        system.add_particles(0, x[x[:, 0] < 0.1])
+        system.add_particles(1, x[x[:, 0] >= 0.1])
+        run(system, 0.3)
+        return system.concentrations()[system.group_ids() == 1]
+
+    assert pair(1e-4).max() > 0.1  # miscible: the dye crosses the interface
+    assert np.all(pair(0.0) == 0.0)  # immiscible: none crosses
