@@ -138,6 +138,17 @@ def main(argv: list[str] | None = None) -> int:
             )
             if report.layering is not None:
                 print(f"layers at the end: {report.layering.describe()}")
+            if report.solute is not None:
+                b = report.solute
+                solid = (
+                    f", {100 * b['solid_left']:.1f} % of the solid left"
+                    if b["solid_left"] is not None
+                    else ""
+                )
+                print(
+                    f"solute: {b['final']:.6g} kg/m, {b['relative_change']:+.2e} relative "
+                    f"change{solid}, largest concentration {b['max_concentration']:.3g}"
+                )
         return EXIT_OK
     print(
         f"stopped: {report.reason}; wrote {report.video} ({report.frames} frames) and "

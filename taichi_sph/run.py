@@ -51,6 +51,7 @@ class RunReport:
     manifest: Path | None = None
     preview: Path | None = None
     layering: Layering | None = None  # with several liquids: how they layered at the end
+    solute: dict | None = None  # with solutes: the solute budget (see solute_budget)
 
 
 class _TerminatedError(Exception):
@@ -109,6 +110,7 @@ def run_scene(
             f"{(n_frames - 1) * stepping.steps_per_frame} steps, {n_frames} frames",
             flush=True,
         )
+    solute_start = system.total_solute() if system.solutes else None
     bar = Progress(n_frames, scene.name, enabled=not quiet)
     preview = PreviewStrip(out_dir / "preview.png", n_frames)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
@@ -146,9 +148,28 @@ def run_scene(
         bar.finish()
         report.preview = preview.save()
         report.layering = final_layering(scene, system)
+        if solute_start is not None and not system.non_finite_count():
+            report.solute = solute_budget(system, solute_start)
         report.wall_time = time.perf_counter() - wall0
         write_manifest(report, scene, system, stepping, started, report.manifest)
     return report
+
+
+def solute_budget(system: ParticleSystem, start: float) -> dict:
+    """Total solute (kg per unit depth) at the start and now, its relative change, and the
+    fraction of the solids' solute still solid."""
+    now = system.total_solute()
+    solid = np.array([g.solid for g in system.groups], dtype=bool)[system.group_ids()]
+    masses = system.particle_masses[system.group_ids()]
+    held = float(np.sum(masses[solid] * system.solid_fractions()[solid]))
+    initial_solid = float(np.sum(masses[solid]))
+    return {
+        "initial": start,
+        "final": now,
+        "relative_change": (now - start) / start if start else 0.0,
+        "solid_left": held / initial_solid if initial_solid else None,
+        "max_concentration": float(system.concentrations()[~solid].max()),
+    }
 
 
 def final_layering(scene: SceneConfig, system: ParticleSystem) -> Layering | None:
@@ -225,6 +246,7 @@ def write_manifest(
         "precision": rt.precision,
         "seed": scene.simulation.seed,
         "layering": report.layering.as_dict() if report.layering else None,
+        "solute": report.solute,
         "started": started.isoformat(timespec="seconds"),
         "versions": {
             "taichi_sph": __version__,
