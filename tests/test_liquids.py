@@ -192,7 +192,8 @@ def test_a_light_blob_under_a_heavy_liquid_rises(ti_f32, ratio):
 @pytest.mark.parametrize("ratio", [2.0, 10.0])
 def test_a_heavy_layer_above_a_light_one_overturns_and_settles(ti_f32, ratio):
     """Released above a light liquid (tilted interface), the heavy one sinks through it; after
-    3 s the centres of mass are in order and the interface is at most 4 spacings thick."""
+    3 s the centres of mass are in order, the interface is at most 2 spacings thick and at most
+    a tenth of the particles are left on the wrong side of it."""
     light = {"kind": "polygon", "vertices": [[0, 0], [0.3, 0], [0.3, 0.11], [0, 0.09]]}
     scene = two_liquid_scene(box((0, 0), (0.3, 0.2)), light, ratio=ratio, mu=2.0, size=(0.3, 0.3))
     before = measure(build_system(scene), scene)
@@ -201,7 +202,8 @@ def test_a_heavy_layer_above_a_light_one_overturns_and_settles(ti_f32, ratio):
     after = measure(system, scene)
     assert system.non_finite_count() == 0
     assert after.in_order, after.describe()
-    assert after.interfaces[0].median_band <= 4, after.describe()
+    assert after.interfaces[0].median_band <= 2, after.describe()
+    assert after.interfaces[0].stray_fraction <= 0.1, after.describe()
     assert (
         np.bincount(system.group_ids()).tolist()
         == np.bincount(build_system(scene).group_ids()).tolist()
