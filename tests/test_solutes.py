@@ -226,3 +226,32 @@ def test_miscible_liquids_exchange_solute_and_immiscible_ones_do_not(ti_f64):
 
     assert pair(1e-4).max() > 0.1  # miscible: the dye crosses the interface
     assert np.all(pair(0.0) == 0.0)  # immiscible: none crosses
+
+
+def test_a_blob_of_brine_sinks_in_fresh_water(ti_f32):
+    """Brine (C = 0.26, beta = 0.7: 18 % denser) released in a tank of fresh water sinks
+    against the same blob of fresh water, tracked by particle id."""
+
+    def blob_height(c_blob):
+        water = LiquidGroup(
+            name="w",
+            reference_density=1000.0,
+            bulk_modulus=350.0,
+            viscosity=0.5,
+            numerical_viscosity=0.12,
+            solutal_expansion=0.7,
+        )
+        dx = 0.01
+        system = ParticleSystem(
+            domain=((0, 0), (0.6, 0.45)),
+            smoothing_length=2.1 * dx,
+            groups=[water],
+            wall_model="mirror",
+        )
+        x = lattice(60, 35, dx=dx)
+        blob = np.hypot(x[:, 0] - 0.3, x[:, 1] - 0.2) < 0.05
+        system.add_particles(0, x, concentrations=np.where(blob, c_blob, 0.0))
+        run(system, 0.8)
+        return system.positions()[blob, 1].mean()
+
+    assert blob_height(0.26) < blob_height(0.0) - 0.01
