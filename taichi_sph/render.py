@@ -137,8 +137,9 @@ def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
         if ti.static(state.solutes):
             rad *= ti.sqrt(ti.cast(state.phi[i], ti.f32))  # a solid shrinks as it dissolves
             if ti.static(r.by_concentration):
-                c = ti.cast(state.conc[i], ti.f32) / r.concentration_scale
-                base += (ti.Vector(r.concentration_colour) - base) * ti.min(c, 1.0)
+                c = ti.cast(state.conc[i], ti.f32) / ti.cast(r.concentration_scale, ti.f32)
+                target = ti.Vector(r.concentration_colour, dt=ti.f32)
+                base += (target - base) * ti.min(c, ti.cast(1.0, ti.f32))
         speed = ti.cast(state.v[i].norm(), ti.f32)
         light = SPEED_LIGHTENING * ti.min(speed / r.speed_scale, 1.0)
         colour = base + (1.0 - base) * light
