@@ -142,14 +142,14 @@ def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
                 base += (target - base) * ti.min(c, ti.cast(1.0, ti.f32))
         speed = ti.cast(state.v[i].norm(), ti.f32)
         light = SPEED_LIGHTENING * ti.min(speed / r.speed_scale, 1.0)
-        colour = base + (1.0 - base) * light
+        colour = ti.cast(base + (1.0 - base) * light, ti.f32)
         x0 = ti.max(0, ti.floor(centre[0] - rad - 1.0, ti.i32))
         x1 = ti.min(r.width - 1, ti.ceil(centre[0] + rad + 1.0, ti.i32))
         y0 = ti.max(0, ti.floor(centre[1] - rad - 1.0, ti.i32))
         y1 = ti.min(r.height - 1, ti.ceil(centre[1] + rad + 1.0, ti.i32))
         for px, py in ti.ndrange((x0, x1 + 1), (y0, y1 + 1)):
             d = (ti.Vector([px + 0.5, py + 0.5]) - centre).norm()
-            cover = ti.math.clamp(rad + 0.5 - d, 0.0, 1.0)
+            cover = ti.cast(ti.math.clamp(rad + 0.5 - d, 0.0, 1.0), ti.f32)
             if rad > 0 and cover > 0:
                 ti.atomic_add(r.weight[px, py], cover)
                 ti.atomic_add(r.colour_sum[px, py], cover * colour)
