@@ -2,6 +2,7 @@
 
 import taichi as ti
 
+from .physics import particle_mass
 from .spatial_hash import for_each_neighbour
 from .state import DIM
 
@@ -35,7 +36,7 @@ def momentum(state: ti.template(), model: ti.template(), n: ti.i32):
     """Total momentum ``sum_i m_i v_i`` (kg m/s) into ``state.vector_sum``."""
     state.vector_sum[None] = ti.Vector.zero(float, DIM)
     for i in range(n):
-        state.vector_sum[None] += model.mass[state.group[i]] * state.v[i]
+        state.vector_sum[None] += particle_mass(state, model, i) * state.v[i]
 
 
 @ti.kernel
@@ -43,7 +44,7 @@ def kinetic_energy(state: ti.template(), model: ti.template(), n: ti.i32) -> flo
     """``sum_i m_i |v_i|^2 / 2`` (J per unit depth)."""
     total = ti.cast(0.0, float)
     for i in range(n):
-        total += 0.5 * model.mass[state.group[i]] * state.v[i].norm_sqr()
+        total += 0.5 * particle_mass(state, model, i) * state.v[i].norm_sqr()
     return total
 
 
@@ -52,7 +53,7 @@ def potential_energy(state: ti.template(), model: ti.template(), n: ti.i32) -> f
     """``-sum_i m_i g . x_i`` (J per unit depth), zero at the origin."""
     total = ti.cast(0.0, float)
     for i in range(n):
-        total -= model.mass[state.group[i]] * model.gravity[None].dot(state.x[i])
+        total -= particle_mass(state, model, i) * model.gravity[None].dot(state.x[i])
     return total
 
 

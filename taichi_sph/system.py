@@ -500,8 +500,14 @@ class ParticleSystem:
         return self._state.vector_sum.to_numpy().astype(np.float64)
 
     def total_mass(self) -> float:
-        """Sum of particle masses (kg per unit depth)."""
+        """Sum of particle masses (kg per unit depth); with solutes each liquid particle's
+        ``m (1 + beta C)`` and each solid particle's ``m phi`` (what is left of it)."""
         self._ensure_ready()
+        if self.solutes:
+            solid = np.array([g.solid for g in self.groups], dtype=bool)[self.group_ids()]
+            mass = self._read("mass").astype(np.float64)
+            mass[solid] *= self.solid_fractions()[solid]
+            return float(np.sum(mass))
         counts = np.bincount(self.group_ids(), minlength=len(self.groups))
         return float(np.dot(counts, np.nan_to_num(self._masses)))
 

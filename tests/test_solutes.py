@@ -97,6 +97,11 @@ def test_salt_dissolves_and_the_solute_is_conserved(ti_f64):
     assert system.solid_fractions()[solid].sum() < solid_start  # some salt has gone
     brine = c > 0.01
     assert system.positions()[~solid][brine, 1].mean() < 0.1  # the brine stays low
+    m = system.particle_masses[system.group_ids()]
+    expected = np.sum(m[~solid] * (1 + 0.7 * c)) + np.sum(
+        m[solid] * system.solid_fractions()[solid]
+    )
+    assert system.total_mass() == pytest.approx(expected, rel=1e-12)
 
 
 def test_a_solid_in_saturated_liquid_keeps_its_mass(ti_f64):
