@@ -56,6 +56,15 @@ def polygon_is_simple(vertices: Sequence[Sequence[float]]) -> bool:
     return True
 
 
+def distance_to_segment(points: np.ndarray, a, b) -> np.ndarray:
+    """Distance (M,) from each of ``points`` (M, 2) to the closed segment ``a b``."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    ab = b - a
+    t = np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+
+
 def inside_polygon(points: np.ndarray, vertices: Sequence[Sequence[float]]) -> np.ndarray:
     """Mask (M,) of the points (M, 2) strictly inside the polygon, by the even-odd rule
     (a ray towards +x crosses the outline an odd number of times)."""

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
-from .state import DIM
+from .state import DIM, real_dtype
 
 MAX_OBSTACLE_PASSES = 3
 """Collision passes per step: enough for a path that hits a corner and then the other side."""
@@ -170,7 +170,7 @@ class ObstacleTable:
         if self.n_segments:
             d = seg[:, 1] - seg[:, 0]
             normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.linalg.norm(d, axis=1)[:, None]
-            real = _np_real()
+            real = real_dtype()
             self.a.from_numpy(seg[:, 0].astype(real))
             self.b.from_numpy(seg[:, 1].astype(real))
             self.normal.from_numpy(normal.astype(real))
@@ -211,10 +211,6 @@ def chain_links(obstacles: Sequence[Obstacle]) -> tuple[np.ndarray, np.ndarray]:
             nxt.append(first + q if q >= 0 else -1)
         first += len(seg)
     return np.array(prev, dtype=np.int32), np.array(nxt, dtype=np.int32)
-
-
-def _np_real() -> type:
-    return np.float64 if ti.lang.impl.get_runtime().default_fp == ti.f64 else np.float32
 
 
 @ti.func

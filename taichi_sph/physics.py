@@ -61,15 +61,21 @@ def density_term(
 
 
 @ti.func
+def harmonic_mean(a, b):
+    """``2 a b / (a + b)``, zero when both are zero: the series rule for a coefficient
+    (viscosity, diffusivity) between two materials."""
+    out = ti.cast(0.0, float)
+    if a + b > 0:
+        out = 2.0 * a * b / (a + b)
+    return out
+
+
+@ti.func
 def viscosity_between(model: ti.template(), state: ti.template(), i, j):
     """``mu_ij``: the group's ``mu``, or the harmonic mean of two groups' viscosities."""
     mu_ij = model.mu[0]
     if ti.static(model.n_groups > 1):
-        mu_i = model.mu[state.group[i]]
-        mu_j = model.mu[state.group[j]]
-        mu_ij = 0.0
-        if mu_i + mu_j > 0:
-            mu_ij = 2.0 * mu_i * mu_j / (mu_i + mu_j)
+        mu_ij = harmonic_mean(model.mu[state.group[i]], model.mu[state.group[j]])
     return mu_ij
 
 
@@ -157,12 +163,6 @@ def pressure_and_area(state: ti.template(), model: ti.template(), n):
     been set other than by :func:`density_loop`)."""
     for i in range(n):
         derive_pressure_and_area(state, model, i)
-
-
-@ti.kernel
-def pressure_and_area_kernel(state: ti.template(), model: ti.template(), n: ti.i32):
-    """:func:`pressure_and_area` alone."""
-    pressure_and_area(state, model, n)
 
 
 @ti.func

@@ -12,6 +12,7 @@ the fraction of it left, and a dissolved one is not drawn.
 import numpy as np
 import taichi as ti
 
+from .geometry import distance_to_segment
 from .liquid import parse_colour
 
 SPEED_LIGHTENING = 0.7
@@ -86,6 +87,8 @@ class Renderer:
     def obstacle_coverage(self, obstacles) -> np.ndarray:
         """Coverage (width, height) in [0, 1] of the obstacles, drawn once: segments as
         anti-aliased lines ``OBSTACLE_THICKNESS_PX`` wide, boxes filled."""
+        if not obstacles:
+            return np.zeros((self.width, self.height), dtype=np.float32)
         cols, rows = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
         world = np.stack(
             [
@@ -95,13 +98,11 @@ class Renderer:
             axis=-1,
         ).reshape(-1, 2)
         cover = np.zeros(len(world))
-        half = 0.5 * OBSTACLE_THICKNESS_PX / self.scale
         for obstacle in obstacles:
             for a, b in obstacle.segments:
-                ab = b - a
-                t = np.clip((world - a) @ ab / (ab @ ab), 0.0, 1.0)
-                gap_px = np.linalg.norm(world - (a + t[:, None] * ab), axis=1) * self.scale
-                cover = np.maximum(cover, np.clip(half * self.scale + 0.5 - gap_px, 0.0, 1.0))
+                gap_px = distance_to_segment(world, a, b) * self.scale
+                edge = np.clip(0.5 * OBSTACLE_THICKNESS_PX + 0.5 - gap_px, 0.0, 1.0)
+                cover = np.maximum(cover, edge)
             cover[obstacle.contains(world)] = 1.0
         return cover.reshape(self.height, self.width).T.astype(np.float32)
 

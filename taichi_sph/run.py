@@ -159,7 +159,7 @@ def solute_budget(system: ParticleSystem, start: float) -> dict:
     """Total solute (kg per unit depth) at the start and now, its relative change, and the
     fraction of the solids' solute still solid."""
     now = system.total_solute()
-    solid = np.array([g.solid for g in system.groups], dtype=bool)[system.group_ids()]
+    solid = system.solid_mask()
     masses = system.particle_masses[system.group_ids()]
     held = float(np.sum(masses[solid] * system.solid_fractions()[solid]))
     initial_solid = float(np.sum(masses[solid]))

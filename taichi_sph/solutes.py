@@ -48,6 +48,7 @@ limits of :mod:`taichi_sph.timestep`.
 
 import taichi as ti
 
+from .physics import harmonic_mean
 from .smoothing import grad_w_spiky
 from .spatial_hash import for_each_neighbour
 
@@ -66,15 +67,6 @@ def contact_factor(x_ij, r, h):
     Laplacian."""
     g = grad_w_spiky(x_ij, r, h)
     return -x_ij.dot(g) / (r * r + DIFFUSION_ETA * DIFFUSION_ETA * h * h)
-
-
-@ti.func
-def harmonic(a, b):
-    """``2 a b / (a + b)``, zero when both are zero."""
-    out = ti.cast(0.0, float)
-    if a + b > 0:
-        out = 2.0 * a * b / (a + b)
-    return out
 
 
 @ti.func
@@ -104,23 +96,20 @@ def _rate_term(
 ):
     """Solute mass per unit time into particle ``i`` from ``j``."""
     if j != i and flip.min() > 0:
-        h = model.h[None]
         gi = state.group[i]
         gj = state.group[j]
         solid_i = model.solid[gi]
         solid_j = model.solid[gj]
+        f_ij = contact_factor(x_ij, ti.sqrt(r2), model.h[None])
         if solid_i == 0 and solid_j == 0:
-            d_ij = harmonic(model.diffusivity[gi], model.diffusivity[gj])
+            d_ij = harmonic_mean(model.diffusivity[gi], model.diffusivity[gj])
             d_ij *= model.laplacian_scale[None]
-            f_ij = contact_factor(x_ij, ti.sqrt(r2), h)
             sym = (state.vol[i] * state.vol[j]) * ((state.rho[i] + state.rho[j]) * d_ij)
             acc += (sym * f_ij) * (state.conc[j] - state.conc[i])
         elif solid_j != 0 and solid_i == 0:
-            f = contact_factor(x_ij, ti.sqrt(r2), h)
-            acc += state.flux_scale[j] * dissolution_flux(state, model, j, i, f)
+            acc += state.flux_scale[j] * dissolution_flux(state, model, j, i, f_ij)
         elif solid_i != 0 and solid_j == 0:
-            f = contact_factor(x_ij, ti.sqrt(r2), h)
-            acc -= state.flux_scale[i] * dissolution_flux(state, model, i, j, f)
+            acc -= state.flux_scale[i] * dissolution_flux(state, model, i, j, f_ij)
 
 
 @ti.func
@@ -144,24 +133,29 @@ def solute_rates_loop(state: ti.template(), model: ti.template(), grid: ti.templ
 
 
 @ti.func
-def advance_one(state: ti.template(), model: ti.template(), i, dt):
-    """``C += rate dt`` and ``m = m_g (1 + beta C)`` for a liquid particle,
-    ``phi = max(0, phi + rate dt)`` for a solid."""
+def solution_mass(state: ti.template(), model: ti.template(), i):
+    """``m_g (1 + beta C_i)``: particle ``i``'s mass for its concentration."""
     g = state.group[i]
-    if model.solid[g] != 0:
+    return model.mass[g] * (1.0 + model.expansion[g] * state.conc[i])
+
+
+@ti.func
+def advance_one(state: ti.template(), model: ti.template(), i, dt):
+    """``C += rate dt`` and the mass with it for a liquid particle; ``phi += rate dt`` for a
+    solid, which is gone (``phi = 0``) below ``SOLID_GONE``."""
+    if model.solid[state.group[i]] != 0:
         phi = state.phi[i] + state.rate[i] * dt
         state.phi[i] = phi if phi > SOLID_GONE else 0.0
     else:
         state.conc[i] += state.rate[i] * dt
-        state.mass[i] = model.mass[g] * (1.0 + model.expansion[g] * state.conc[i])
+        state.mass[i] = solution_mass(state, model, i)
 
 
 @ti.kernel
 def refresh_masses(state: ti.template(), model: ti.template(), n: ti.i32):
-    """``m_i = m_g (1 + beta C_i)`` for every particle (after the masses are set or fitted)."""
+    """:func:`solution_mass` of every particle (after the masses are set or fitted)."""
     for i in range(n):
-        g = state.group[i]
-        state.mass[i] = model.mass[g] * (1.0 + model.expansion[g] * state.conc[i])
+        state.mass[i] = solution_mass(state, model, i)
 
 
 @ti.func
@@ -190,11 +184,3 @@ def laplacian_moments(state: ti.template(), model: ti.template(), grid: ti.templ
         total = ti.cast(0.0, float)
         for_each_neighbour(grid, state, model, i, _moment_term, total)
         state.rate[i] = total / LAPLACIAN_MOMENT_EXACT
-
-
-@ti.kernel
-def compute_solute_rates(
-    state: ti.template(), model: ti.template(), grid: ti.template(), n: ti.i32, dt: float
-):
-    """:func:`solute_rates_loop` alone."""
-    solute_rates_loop(state, model, grid, n, dt)

@@ -97,7 +97,7 @@ class ParticleState:
 
     def bytes_per_particle(self) -> int:
         """Memory of all per-particle fields, in bytes per particle of capacity."""
-        real = np.dtype(_np_real()).itemsize
+        real = np.dtype(real_dtype()).itemsize
         reordered = 3 * DIM * real + real + 4 + 4  # x v a rho group pid
         solutes = 8 * real if self.solutes else 0  # conc phi mass, buffers, rate, scale
         return 2 * reordered + 2 * real + 4 + solutes  # with buffers, p vol, scratch_i32
@@ -194,10 +194,10 @@ class Model:
         ``gravity``, ``lower`` and ``upper``; ``solutes`` maps ``diffusivity``, ``expansion``,
         ``solid``, ``saturation`` and ``dissolution`` to arrays (n_groups,)."""
         for fld, values in ((self.mass, mass), (self.rho0, rho0), (self.k, k), (self.mu, mu)):
-            fld.from_numpy(np.asarray(values, dtype=np.float64).astype(_np_real()))
+            fld.from_numpy(np.asarray(values, dtype=np.float64).astype(real_dtype()))
         for name, values in (solutes or {}).items():
             fld = getattr(self, name)
-            dtype = np.int32 if name == "solid" else _np_real()
+            dtype = np.int32 if name == "solid" else real_dtype()
             fld.from_numpy(np.asarray(values, dtype=np.float64).astype(dtype))
         self.h[None] = float(h)
         self.laplacian_scale[None] = 1.0
@@ -206,5 +206,6 @@ class Model:
         self.upper[None] = [float(c) for c in upper]
 
 
-def _np_real() -> type:
+def real_dtype() -> type:
+    """The numpy float type of the running Taichi float width."""
     return np.float64 if ti.lang.impl.get_runtime().default_fp == ti.f64 else np.float32

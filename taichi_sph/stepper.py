@@ -13,7 +13,7 @@ import taichi as ti
 from .boundaries import collide_all_one
 from .integrate import integrate_one
 from .physics import acceleration_loop, density_loop
-from .solutes import is_mobile, solute_rates_loop
+from .solutes import solute_rates_loop
 from .spatial_hash import rebuild_hash
 
 
@@ -35,6 +35,5 @@ def fused_step(
     if ti.static(model.solutes):
         solute_rates_loop(state, model, grid, n, dt)
     for i in range(n):
-        integrate_one(state, model, i, dt)
-        if is_mobile(model, state, i):
-            collide_all_one(state, model, obstacles, i, restitution, dt)
+        integrate_one(state, model, i, dt)  # a solid does not move: its collision is a no-op
+        collide_all_one(state, model, obstacles, i, restitution, dt)

@@ -13,7 +13,7 @@ from .integrate import symplectic_euler
 from .liquid import Liquid, LiquidGroup
 from .masses import fit_masses
 from .obstacles import Obstacle, ObstacleTable
-from .physics import compute_acceleration, compute_density, floor_force, pressure_and_area_kernel
+from .physics import compute_acceleration, compute_density, floor_force
 from .solutes import laplacian_moments, refresh_masses
 from .spatial_hash import SpatialHash
 from .state import DIM, Model, ParticleState
@@ -88,9 +88,10 @@ class ParticleSystem:
         if len(set(names)) != len(names):
             raise ValueError(f"LiquidGroup names must be unique, got {names}")
         self._runtime = runtime.current()
-        self.solids = any(g.solid for g in self.groups)
+        self._solid_groups = np.array([g.solid for g in self.groups], dtype=bool)
+        self.solids = bool(self._solid_groups.any())
         self.solutes = self.solids or any(g.has_solutes for g in self.groups)
-        if all(g.solid for g in self.groups):
+        if self._solid_groups.all():
             raise ValueError("a ParticleSystem needs at least one liquid (non-solid) group")
         self.obstacles = list(obstacles)
         self._obstacles = ObstacleTable(self.obstacles, h)
@@ -223,7 +224,7 @@ class ParticleSystem:
         self._state.group.from_numpy(np.pad(g, (0, pad)).astype(np.int32))
         self._state.pid.from_numpy(np.arange(cap, dtype=np.int32))
         if self.solutes:
-            solid = np.array([gr.solid for gr in self.groups], dtype=bool)[g]
+            solid = self._solid_groups[g]
             conc = np.pad(np.where(solid, 0.0, c), (0, pad)).astype(real)
             phi = np.pad(np.where(solid, c, 1.0), (0, pad), constant_values=1.0).astype(real)
             self._state.conc.from_numpy(conc)
@@ -277,11 +278,10 @@ class ParticleSystem:
         """Set the solute Laplacian's scale ``1 / M`` from the initial liquid particles
         (:mod:`taichi_sph.solutes`); kept from the first build of the system."""
         if self._laplacian_scale is None:
-            self.compute_density()
-            pressure_and_area_kernel(self._state, self._model, self._n)
+            self.compute_density()  # with the pressures and areas the moments need
             laplacian_moments(self._state, self._model, self._hash, self._n)
             moments = self._by_id(self._state.rate.to_numpy()[: self._n]).astype(np.float64)
-            liquid = ~np.array([gr.solid for gr in self.groups], dtype=bool)[group_of]
+            liquid = ~self._solid_groups[group_of]
             median = float(np.median(moments[liquid])) if np.any(liquid) else 1.0
             self._laplacian_scale = 1.0 / median if median > 0 else 1.0
         self._model.laplacian_scale[None] = self._laplacian_scale
@@ -412,12 +412,15 @@ class ParticleSystem:
             return np.ones(self.n_particles)
         return self._read("phi")
 
+    def solid_mask(self) -> np.ndarray:
+        """True (N,) for the particles of solid groups, by id."""
+        return self._solid_groups[self.group_ids()]
+
     def _solute_column(self) -> np.ndarray:
         """Per particle by id: ``phi`` for solid particles, ``C`` for liquid ones."""
         if not self.solutes:
             return np.zeros(self._n)
-        solid = np.array([gr.solid for gr in self.groups], dtype=bool)[self.group_ids()]
-        return np.where(solid, self.solid_fractions(), self.concentrations())
+        return np.where(self.solid_mask(), self.solid_fractions(), self.concentrations())
 
     def total_solute(self) -> float:
         """Solute mass (kg per unit depth), dissolved plus solid:
@@ -504,7 +507,7 @@ class ParticleSystem:
         ``m (1 + beta C)`` and each solid particle's ``m phi`` (what is left of it)."""
         self._ensure_ready()
         if self.solutes:
-            solid = np.array([g.solid for g in self.groups], dtype=bool)[self.group_ids()]
+            solid = self.solid_mask()
             mass = self._read("mass").astype(np.float64)
             mass[solid] *= self.solid_fractions()[solid]
             return float(np.sum(mass))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from taichi_sph import LiquidGroup, ParticleSystem
-from taichi_sph.geometry import segments_cross
+from taichi_sph.geometry import distance_to_segment, segments_cross
 from taichi_sph.obstacles import Obstacle
 
 H = 0.02
@@ -80,8 +80,7 @@ def test_fast_particles_never_enter_a_rotated_box_or_cross_a_polyline_joint(ti_f
     x0, v0 = np.array(xs), np.array(vs)
     on_chain = np.zeros(len(x0), dtype=bool)  # fired along a face from its surface
     for a, b in chain.segments:
-        t = np.clip((x0 - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
-        on_chain |= np.linalg.norm(x0 - (a + t[:, None] * (b - a)), axis=1) < 1e-3 * H
+        on_chain |= distance_to_segment(x0, a, b) < 1e-3 * H
     keep = ~box.contains(x0) & ~on_chain
     x0, v0 = x0[keep], v0[keep]
     system = lone_particles([box, chain], x0, v0)

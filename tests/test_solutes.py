@@ -50,15 +50,21 @@ def test_diffusion_of_a_step_follows_the_error_function(ti_f64):
     assert np.max(np.abs(c - (x[:, 0] < 0.2))) > 0.3
 
 
-def salt_tank(saturated=False, dissolution_rate=2e-4, expansion=0.7):
+def block(x):
+    """The salt block of :func:`salt_tank`: 10 x 5 particles on the floor."""
+    return (x[:, 0] > 0.1) & (x[:, 0] < 0.2) & (x[:, 1] < 0.05)
+
+
+def salt_tank(saturated=False, dissolution_rate=2e-4, diffusivity=5e-5, solid=block):
+    """Water (beta = 0.7) in a 0.3 m tank with salt where ``solid(positions)`` is true."""
     water = LiquidGroup(
         name="water",
         reference_density=1000.0,
         bulk_modulus=200.0,
         viscosity=0.5,
         numerical_viscosity=0.12,
-        diffusivity=5e-5,
-        solutal_expansion=expansion,
+        diffusivity=diffusivity,
+        solutal_expansion=0.7,
         concentration=0.26 if saturated else 0.0,
     )
     salt = LiquidGroup(
@@ -78,9 +84,9 @@ def salt_tank(saturated=False, dissolution_rate=2e-4, expansion=0.7):
         wall_model="mirror",
     )
     x = lattice(30, 20, dx=dx)
-    block = (x[:, 0] > 0.1) & (x[:, 0] < 0.2) & (x[:, 1] < 0.05)
-    system.add_particles(0, x[~block])
-    system.add_particles(1, x[block])
+    salt_here = solid(x)
+    system.add_particles(0, x[~salt_here])
+    system.add_particles(1, x[salt_here])
     return system
 
 
@@ -163,27 +169,11 @@ def test_a_grain_dissolves_away_and_the_liquid_fills_its_place_smoothly(ti_f64):
     """A grain of salt (two particles) dissolving fast in a tank at rest: it is used up,
     the solute it held is in the water, and nothing in the tank moves faster than a small
     fraction of sqrt(g D) while the water fills its place (no pressure shock)."""
-    system = salt_tank(dissolution_rate=2e-3)
-    solid = system.group_ids() == 1
-    x = system.positions()
-    keep_solid = solid & (np.abs(x[:, 0] - 0.15) < 0.01) & (x[:, 1] < 0.01)
-    water = LiquidGroup(
-        name="water",
-        reference_density=1000.0,
-        bulk_modulus=200.0,
-        viscosity=0.5,
-        numerical_viscosity=0.12,
+    grain = salt_tank(
+        dissolution_rate=2e-3,
         diffusivity=2e-4,
-        solutal_expansion=0.7,
+        solid=lambda x: (np.abs(x[:, 0] - 0.15) < 0.01) & (x[:, 1] < 0.01),
     )
-    grain = ParticleSystem(
-        domain=((0, 0), (0.3, 0.25)),
-        smoothing_length=system.smoothing_length,
-        groups=[water, system.groups[1]],
-        wall_model="mirror",
-    )
-    grain.add_particles(0, x[~keep_solid])
-    grain.add_particles(1, x[keep_solid])
     start = grain.total_solute()
     top = 0.0
     settle = run(grain, 0.3)  # the tank's own start-up motion first
