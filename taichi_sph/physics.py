@@ -13,7 +13,8 @@ Acceleration, with ``q_ij = r_ij / h``, ``p = k (rho - rho_0)`` per group::
 With one group ``p_i + p_j = k (rho_i + rho_j - 2 rho_0)`` and ``mu_ij = mu``: the method's
 equation term by term.
 
-Several groups (liquids of different reference densities) use the number-density form of
+Several groups (liquids of different reference densities), and solutions whose density follows
+their concentration (:mod:`taichi_sph.solutes`), use the number-density form of
 Solenthaler & Pajarola (2008, "Density contrast SPH interfaces"): a particle's density is its
 own mass times its number density, ``rho_i = m_i delta_i`` with
 ``delta_i = 4 / (pi h^8) sum_j (h^2 - r_ij^2)^3``, so a light particle beside heavy ones is
@@ -52,9 +53,9 @@ def density_term(
 ):
     """``m_j W_poly6(r_ij)``: one pair's share of ``rho_i``; with several groups
     ``W_poly6(r_ij)``, a share of the number density ``delta_i`` (see :func:`density_loop`)."""
-    if ti.static(model.n_groups > 1 and model.solids):
+    if ti.static(model.number_density and model.solids):
         acc += state.phi[j] * w_poly6(r2, model.h[None])  # a dissolving solid fades out
-    elif ti.static(model.n_groups > 1):
+    elif ti.static(model.number_density):
         acc += w_poly6(r2, model.h[None])
     else:
         acc += particle_mass(state, model, j) * w_poly6(r2, model.h[None])
@@ -125,7 +126,7 @@ def force_term(
         if ti.static(model.consistent_pressure):
             # 2 (p_i rho_j / rho_i + p_j rho_i / rho_j): with the 1 / (rho_i rho_j) below,
             # the gradient form 2 (p_i / rho_i^2 + p_j / rho_j^2) of Monaghan (1992)
-            if ti.static(model.n_groups > 1):  # delta_j / delta_i = vol_i / vol_j
+            if ti.static(model.number_density):  # delta_j / delta_i = vol_i / vol_j
                 vol_i = state.vol[i]
                 vol_j = state.vol[j]
                 p_sum = 2.0 * (state.p[i] * vol_i / vol_j + state.p[j] * vol_j / vol_i)
@@ -169,11 +170,12 @@ def pressure_and_area(state: ti.template(), model: ti.template(), n):
 def density_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n):
     """``rho_i`` for the ``n`` live particles (the hash must be current), with the pressure
     and area that the acceleration derives from it (:func:`pressure_and_area`). With several
-    groups the pair sum is the number density and ``rho_i = m_i delta_i``."""
+    groups (or a concentration-dependent mass) the pair sum is the number density and
+    ``rho_i = m_i delta_i``."""
     for i in range(n):
         rho = ti.cast(0.0, float)
         for_each_neighbour(grid, state, model, i, density_term, rho)
-        if ti.static(model.n_groups > 1):
+        if ti.static(model.number_density):
             rho *= particle_mass(state, model, i)
         state.rho[i] = rho
         derive_pressure_and_area(state, model, i)

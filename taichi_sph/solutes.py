@@ -40,7 +40,10 @@ The solution's reference density rises with its concentration, ``rho_0(C) = rho_
 particle's mass, ``m_i = m (1 + beta C_i)`` (:func:`taichi_sph.physics.particle_mass`): a
 particle keeps its volume and gets heavier, so brine sinks by its weight (a density law in the
 equation of state alone, with fixed masses, would only pack brine particles closer, which a thin
-layer of brine hardly feels). The solute mass itself is ``m C_i`` with the group's ``m``, the
+layer of brine hardly feels); the density is then the number density times the particle's own
+mass (:func:`taichi_sph.physics.density_loop`), since the mass-weighted sum would count a fresh
+particle next to brine as compressed and a brine particle next to fresh water as stretched. The
+solute mass itself is ``m C_i`` with the group's ``m``, the
 quantity the fluxes conserve; the added mass ``beta m C_i`` is the approximation of a solution
 whose volume does not change. The explicit diffusion limit ``dt <= 0.1 h^2 / D`` joins the other
 limits of :mod:`taichi_sph.timestep`.

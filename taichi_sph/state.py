@@ -146,6 +146,8 @@ class Model:
     and dissolution of :mod:`taichi_sph.solutes` (per group ``diffusivity`` in m^2/s, solutal
     ``expansion``, ``solid`` flag, ``saturation`` concentration and ``dissolution`` rate in
     m^2/s); ``solids`` (which implies ``solutes``) compiles in solid groups.
+    ``number_density`` (implied by several groups; needed too where the concentration changes
+    a particle's mass) sums the density as ``rho_i = m_i delta_i`` (:mod:`taichi_sph.physics`).
     """
 
     def __init__(
@@ -156,8 +158,10 @@ class Model:
         consistent_pressure: bool = False,
         solutes: bool = False,
         solids: bool = False,
+        number_density: bool = False,
     ):
         self.n_groups = int(n_groups)
+        self.number_density = bool(number_density) or self.n_groups > 1
         self.solutes = bool(solutes) or bool(solids)
         self.solids = bool(solids)
         self.consistent_pressure = bool(consistent_pressure)

@@ -216,6 +216,7 @@ class ParticleSystem:
             consistent_pressure=self.pressure_term == "consistent",
             solutes=self.solutes,
             solids=self.solids,
+            number_density=any(gr.solutal_expansion > 0 for gr in self.groups),
         )
         self._hash = SpatialHash(cap, self.lower, self.upper, self.smoothing_length)
         pad = cap - n

@@ -55,8 +55,9 @@ def block(x):
     return (x[:, 0] > 0.1) & (x[:, 0] < 0.2) & (x[:, 1] < 0.05)
 
 
-def salt_tank(saturated=False, dissolution_rate=2e-4, diffusivity=5e-5, solid=block):
-    """Water (beta = 0.7) in a 0.3 m tank with salt where ``solid(positions)`` is true."""
+def salt_tank(saturated=False, dissolution_rate=2e-4, diffusivity=5e-5, solid=block, expansion=0.7):
+    """Water (``beta = expansion``) in a 0.3 m tank with salt where ``solid(positions)`` is
+    true."""
     water = LiquidGroup(
         name="water",
         reference_density=1000.0,
@@ -64,7 +65,7 @@ def salt_tank(saturated=False, dissolution_rate=2e-4, diffusivity=5e-5, solid=bl
         viscosity=0.5,
         numerical_viscosity=0.12,
         diffusivity=diffusivity,
-        solutal_expansion=0.7,
+        solutal_expansion=expansion,
         concentration=0.26 if saturated else 0.0,
     )
     salt = LiquidGroup(
