@@ -160,8 +160,14 @@ class RenderConfig:
     particle_scale: float = field(default=1.3, metadata=_positive("disc diameter / spacing"))
     background: str = "#0b1320"  # "#rrggbb"
     wall_colour: str = "#c9d1d9"  # "#rrggbb"
-    colour_by: Literal["liquid", "concentration"] = "liquid"
-    # concentration: liquids shade from their colour to concentration_colour at C = full
+    # liquid: each liquid's colour, lighter with speed; concentration: from the liquid's colour
+    # to concentration_colour at C = concentration_scale; speed, density, pressure,
+    # concentration_map: that field through colour_map over colour_range
+    colour_by: Literal[
+        "liquid", "concentration", "speed", "density", "pressure", "concentration_map"
+    ] = "liquid"
+    colour_map: str = "viridis"  # a colour map's name (matplotlib's registry)
+    colour_range: Vec2 | None = None  # [low, high] of the field; None: from the scene
     concentration_colour: str = "#f2f2f2"  # "#rrggbb"
     concentration_scale: float = field(
         default=0.26, metadata=_positive("C drawn in the full concentration colour")
@@ -173,6 +179,20 @@ class RenderConfig:
             "must lie in 0..51",
             "H.264 constant rate factor (lower: better)",
         ),
+    )
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """What a run writes besides its configuration and manifest."""
+
+    format: Literal["mp4", "gif", "png", "none"] = "mp4"  # video; png: a folder of frames
+    snapshot_every: int = field(
+        default=0, metadata=_non_negative("frames between particle snapshots (0: none)")
+    )
+    snapshot_formats: tuple[Literal["npz", "vtp"], ...] = ("npz", "vtp")
+    checkpoint_every: int = field(
+        default=30, metadata=_non_negative("frames between checkpoints (0: only at the end)")
     )
 
 
@@ -195,6 +215,7 @@ class SceneConfig:
     obstacles: tuple[ObstacleConfig, ...] = ()
     column: ColumnConfig = ColumnConfig()
     render: RenderConfig = RenderConfig()
+    output: OutputConfig = OutputConfig()
     name: str = ""  # set from the file name
 
 

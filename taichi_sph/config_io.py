@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .colours import MAPPED_FIELDS, colour_map_table
 from .config import SMOOTHING_RATIO_RANGE, SceneConfig
 from .config_convert import build
 from .errors import ConfigError
@@ -86,6 +87,20 @@ def load_scene(source: str | Path, overrides: typing.Sequence[str] = ()) -> Scen
         apply_override(raw, item, label)
     raw.setdefault("name", path.stem)
     return parse_scene(raw, label)
+
+
+def scene_to_raw(scene: SceneConfig) -> dict:
+    """``scene`` as a plain table (lists, no ``None``: an unset optional key is left out, as
+    in a scene file) that :func:`parse_scene` turns back into an equal scene."""
+
+    def plain(value):
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items() if v is not None}
+        if isinstance(value, list | tuple):
+            return [plain(v) for v in value]
+        return value
+
+    return plain(dataclasses.asdict(scene))
 
 
 def parse_scene(raw: dict, label: str) -> SceneConfig:
@@ -186,6 +201,19 @@ def check_scene(scene: SceneConfig, label: str) -> None:
             raise ConfigError(
                 label, f"render.{key}", "must be '#rrggbb'", getattr(scene.render, key)
             ) from None
+    render = scene.render
+    if render.colour_by in MAPPED_FIELDS:
+        try:
+            colour_map_table(render.colour_map)
+        except ValueError as exc:
+            raise ConfigError(label, "render.colour_map", str(exc)) from None
+    if render.colour_range is not None and not render.colour_range[0] < render.colour_range[1]:
+        raise ConfigError(
+            label,
+            "render.colour_range",
+            "must be [low, high] with low < high",
+            list(render.colour_range),
+        )
     limit = stable_step(sim.smoothing_length, liquid_groups(scene), sim.gravity)
     if sim.dt != "auto" and sim.dt > limit.dt:
         raise ConfigError(label, "simulation.dt", f"exceeds the {limit.describe()}", sim.dt)

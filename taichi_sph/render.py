@@ -5,13 +5,16 @@ falls linearly over one pixel at its rim, accumulate coverage-weighted colour pe
 compose the result over the background. A particle's colour is its liquid's colour lightened
 with speed: ``c = base + (1 - base) SPEED_LIGHTENING min(|v| / speed_scale, 1)``; coloured by
 concentration, ``base`` first moves from the liquid's colour towards the concentration colour
-by ``min(C / concentration_scale, 1)``. A solid particle's disc shrinks with the square root of
-the fraction of it left, and a dissolved one is not drawn.
+by ``min(C / concentration_scale, 1)``. Coloured by a field (speed, density, pressure or
+concentration), a particle takes the colour map's entry at ``(value - low) / (high - low)``,
+clamped to the map (:mod:`taichi_sph.colours`). A solid particle's disc shrinks with the square
+root of the fraction of it left, and a dissolved one is not drawn.
 """
 
 import numpy as np
 import taichi as ti
 
+from .colours import MAP_SIZE, MAPPED_FIELDS, colour_map_table
 from .geometry import distance_to_segment
 from .liquid import parse_colour
 
@@ -51,6 +54,8 @@ class Renderer:
         colour_by="liquid",
         concentration_colour="#f2f2f2",
         concentration_scale=0.26,
+        colour_map="viridis",
+        colour_range=(0.0, 1.0),
     ):
         self.width, self.height = int(width), int(height)
         lo, hi = np.asarray(lower, float), np.asarray(upper, float)
@@ -76,6 +81,12 @@ class Renderer:
         self.palette = ti.Vector.field(3, ti.f32, shape=len(pal))
         self.palette.from_numpy(pal)
         self.by_concentration = colour_by == "concentration"
+        # 0: not through a map, else 1 + the field's index in MAPPED_FIELDS (compiled in)
+        self.mapped = MAPPED_FIELDS.index(colour_by) + 1 if colour_by in MAPPED_FIELDS else 0
+        self.range = (float(colour_range[0]), float(colour_range[1]))
+        self.lut = ti.Vector.field(3, ti.f32, shape=MAP_SIZE)
+        if self.mapped:
+            self.lut.from_numpy(colour_map_table(colour_map))
         self.concentration_colour = parse_colour(concentration_colour)
         self.concentration_scale = float(concentration_scale)
         self.colour_sum = ti.Vector.field(3, ti.f32, shape=(self.width, self.height))
@@ -142,8 +153,12 @@ def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
                 target = ti.Vector(r.concentration_colour, dt=ti.f32)
                 base += (target - base) * ti.min(c, ti.cast(1.0, ti.f32))
         speed = ti.cast(state.v[i].norm(), ti.f32)
-        light = SPEED_LIGHTENING * ti.min(speed / r.speed_scale, 1.0)
-        colour = ti.cast(base + (1.0 - base) * light, ti.f32)
+        colour = ti.Vector([0.0, 0.0, 0.0], dt=ti.f32)
+        if ti.static(r.mapped):
+            colour = r.lut[_map_index(r, state, i, speed)]
+        else:
+            light = SPEED_LIGHTENING * ti.min(speed / r.speed_scale, 1.0)
+            colour = ti.cast(base + (1.0 - base) * light, ti.f32)
         x0 = ti.max(0, ti.floor(centre[0] - rad - 1.0, ti.i32))
         x1 = ti.min(r.width - 1, ti.ceil(centre[0] + rad + 1.0, ti.i32))
         y0 = ti.max(0, ti.floor(centre[1] - rad - 1.0, ti.i32))
@@ -154,6 +169,23 @@ def _splat(r: ti.template(), state: ti.template(), n: ti.i32):
             if rad > 0 and cover > 0:
                 ti.atomic_add(r.weight[px, py], cover)
                 ti.atomic_add(r.colour_sum[px, py], cover * colour)
+
+
+@ti.func
+def _map_index(r: ti.template(), state: ti.template(), i, speed):
+    """Index into the colour map of particle ``i``'s value of the mapped field."""
+    value = speed
+    if ti.static(r.mapped == 1 + MAPPED_FIELDS.index("density")):
+        value = ti.cast(state.rho[i], ti.f32)
+    elif ti.static(r.mapped == 1 + MAPPED_FIELDS.index("pressure")):
+        value = ti.cast(state.p[i], ti.f32)
+    elif ti.static(r.mapped == 1 + MAPPED_FIELDS.index("concentration_map")):
+        value = 0.0
+        if ti.static(state.solutes):
+            value = ti.cast(state.conc[i], ti.f32)
+    lo = ti.cast(r.range[0], ti.f32)
+    t = (value - lo) / ti.cast(r.range[1] - r.range[0], ti.f32)
+    return ti.math.clamp(ti.cast(t * MAP_SIZE, ti.i32), 0, MAP_SIZE - 1)
 
 
 @ti.kernel

@@ -23,6 +23,7 @@ import numpy as np
 import taichi as ti
 
 from . import __version__, runtime
+from .colours import default_range
 from .config import SceneConfig
 from .layering import Layering, layering
 from .progress import Progress
@@ -86,6 +87,21 @@ def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
         colour_by=r.colour_by,
         concentration_colour=r.concentration_colour,
         concentration_scale=r.concentration_scale,
+        colour_map=r.colour_map,
+        colour_range=r.colour_range or scene_colour_range(scene),
+    )
+
+
+def scene_colour_range(scene: SceneConfig) -> tuple[float, float]:
+    """The default range of the field the scene is coloured by (:func:`default_range`)."""
+    liquids = [liq for liq in scene.liquids if not liq.solid]
+    return default_range(
+        scene.render.colour_by,
+        rho0=max(liq.reference_density for liq in liquids),
+        gravity=math.hypot(*scene.simulation.gravity),
+        depth=scene.domain.upper[1] - scene.domain.lower[1],
+        speed=scene.render.speed_scale,
+        concentration=scene.render.concentration_scale,
     )
 
 

@@ -357,6 +357,52 @@ class ParticleSystem:
             )
         self._hash_current = False
 
+    def restorable(self) -> dict[str, np.ndarray]:
+        """Everything :meth:`restore` needs to continue this system exactly: positions,
+        velocities and the solute column (``C``, or ``phi`` for solids) by id, the groups'
+        masses and the solute Laplacian's scale."""
+        self._ensure_ready()
+        return {
+            "positions": self.positions(),
+            "velocities": self.velocities(),
+            "solute": self._solute_column(),
+            "group_masses": self._masses.copy(),
+            "laplacian_scale": np.array(
+                np.nan if self._laplacian_scale is None else self._laplacian_scale
+            ),
+        }
+
+    def restore(self, saved: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`restorable`'s arrays, taken from a system built the same way
+        (same groups, particle count and ids). Slots are refilled in id order; since the hash
+        sorts each bucket by id, the next step's order and every result are those the saved
+        system would have produced."""
+        self._ensure_ready()
+        x = np.asarray(saved["positions"])
+        if x.shape != (self._n, DIM):
+            raise ValueError(f"saved state has {len(x)} particles, the system {self._n}")
+        groups = self.group_ids()
+        real = np.float64 if self._runtime.precision == "f64" else np.float32
+        pad = ((0, self._state.capacity - self._n), (0, 0))
+        self._masses = np.asarray(saved["group_masses"], dtype=np.float64).copy()
+        self._load_parameters(np.nan_to_num(self._masses, nan=0.0))
+        scale = float(saved["laplacian_scale"])
+        if math.isfinite(scale):
+            self._laplacian_scale = scale
+            self._model.laplacian_scale[None] = scale
+        self._state.x.from_numpy(np.pad(x, pad).astype(real))
+        self._state.v.from_numpy(np.pad(np.asarray(saved["velocities"]), pad).astype(real))
+        self._state.group.from_numpy(np.pad(groups, pad[0]).astype(np.int32))
+        self._state.pid.from_numpy(np.arange(self._state.capacity, dtype=np.int32))
+        if self.solutes:
+            c = np.asarray(saved["solute"])
+            solid = self._solid_groups[groups]
+            self._state.conc.from_numpy(np.pad(np.where(solid, 0.0, c), pad[0]).astype(real))
+            phi = np.pad(np.where(solid, c, 1.0), pad[0], constant_values=1.0).astype(real)
+            self._state.phi.from_numpy(phi)
+            refresh_masses(self._state, self._model, self._n)
+        self._hash_current = False
+
     # -- reading the state ------------------------------------------------------------------
 
     @property
@@ -398,6 +444,17 @@ class ParticleSystem:
     def densities(self) -> np.ndarray:
         """Densities (N,) in kg/m^2 from the last :meth:`compute_density`, by stable id."""
         return self._read("rho")
+
+    def pressures(self) -> np.ndarray:
+        """Pressures (N,) in Pa m from the last density sum's equation of state, by id."""
+        return self._read("p")
+
+    def masses(self) -> np.ndarray:
+        """Mass (N,) of every particle in kg per unit depth, by id: its group's ``m``, with
+        solutes ``m (1 + beta C)`` (a solid's whole mass, not what is left of it)."""
+        if self.solutes:
+            return self._read("mass").astype(np.float64)
+        return np.nan_to_num(self._masses)[self.group_ids()]
 
     def concentrations(self) -> np.ndarray:
         """Solute concentration ``C`` (N,) of every particle, by id (0 for solid particles
