@@ -30,7 +30,9 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="exit status: 0 done, 1 the run went unstable, 2 bad input, 130 interrupted",
     )
-    p.add_argument("scene", help="built-in scene name (see 'list') or path to a scene .toml")
+    p.add_argument(
+        "scene", nargs="?", help="built-in scene name (see 'list') or path to a scene .toml"
+    )
     p.add_argument(
         "--out", type=Path, default=None, metavar="DIR", help="output folder (default: ./out/SCENE)"
     )
@@ -50,6 +52,35 @@ def _parser() -> argparse.ArgumentParser:
     length.add_argument("--frames", type=int, metavar="N", help="number of video frames")
     add_set_option(p, "override a config value (repeatable)")
     p.add_argument("--seed", type=int, help="seed of the initial jitter (simulation.seed)")
+    video = p.add_mutually_exclusive_group()
+    video.add_argument(
+        "--format",
+        choices=["mp4", "gif", "png"],
+        help="video format (output.format); png: a folder of frames",
+    )
+    video.add_argument("--no-video", action="store_true", help="write no video (data only)")
+    p.add_argument("--resolution", metavar="WxH", help="video size in pixels, e.g. 640x360")
+    p.add_argument(
+        "--colour-by",
+        choices=["liquid", "concentration", "speed", "density", "pressure", "concentration_map"],
+        help="what the particles' colour shows (render.colour_by)",
+    )
+    p.add_argument(
+        "--colour-map", metavar="NAME", help="colour map for a field (render.colour_map)"
+    )
+    p.add_argument(
+        "--snapshot-every", type=int, metavar="K", help="npz + vtp snapshots every K frames"
+    )
+    p.add_argument("--checkpoint-every", type=int, metavar="N", help="a checkpoint every N frames")
+    p.add_argument(
+        "--resume",
+        type=Path,
+        metavar="OUT_DIR",
+        help="continue the run in OUT_DIR from its checkpoint, appending to its outputs",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="resume even with a changed configuration or version"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.add_argument("--list", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--version", action="version", version=f"taichi_sph {__version__}")
@@ -82,6 +113,66 @@ def list_scenes() -> int:
     return EXIT_OK
 
 
+def option_overrides(args) -> list[str]:
+    """The ``--set`` overrides plus those the dedicated options stand for."""
+    overrides = list(args.overrides)
+    if args.duration is not None:
+        overrides.append(f"simulation.duration={args.duration!r}")
+    if args.seed is not None:
+        overrides.append(f"simulation.seed={args.seed}")
+    if args.frames is not None and args.frames < 1:
+        raise ValueError("--frames must be at least 1")
+    if args.format is not None:
+        overrides.append(f'output.format="{args.format}"')
+    if args.no_video:
+        overrides.append('output.format="none"')
+    for option, key in (
+        ("snapshot_every", "snapshot_every"),
+        ("checkpoint_every", "checkpoint_every"),
+    ):
+        value = getattr(args, option)
+        if value is not None:
+            if value < 0:
+                raise ValueError(f"--{option.replace('_', '-')} must be >= 0")
+            overrides.append(f"output.{key}={value}")
+    if args.resolution is not None:
+        width, sep, height = args.resolution.lower().partition("x")
+        if not (sep and width.isdigit() and height.isdigit()):
+            raise ValueError(f"--resolution must look like 640x360 (got {args.resolution!r})")
+        overrides += [f"render.width={int(width)}", f"render.height={int(height)}"]
+    if args.colour_by is not None:
+        overrides.append(f'render.colour_by="{args.colour_by}"')
+    if args.colour_map is not None:
+        overrides.append(f'render.colour_map="{args.colour_map}"')
+    return overrides
+
+
+def resume_point(out_dir: Path, overrides: list[str], force: bool):
+    """The checkpoint in ``out_dir`` and the scene to continue it with (see
+    :func:`taichi_sph.checkpoint.resumed_scene`)."""
+    import copy
+    import json
+
+    from . import checkpoint
+    from .config_io import apply_override
+
+    path = out_dir / checkpoint.CHECKPOINT_NAME
+    if not path.exists():
+        manifest = out_dir / "manifest.json"
+        if manifest.exists():
+            status = json.loads(manifest.read_text()).get("status")
+            if status == "completed":
+                raise ValueError(f"the run in {out_dir} completed; there is nothing to resume")
+        raise ValueError(f"no checkpoint in {out_dir} ({path.name} is missing)")
+    saved = checkpoint.load(path)
+    raw = None
+    if overrides:
+        raw = copy.deepcopy(saved.scene_raw)
+        for item in overrides:
+            apply_override(raw, item, str(path))
+    return saved, checkpoint.resumed_scene(saved, raw, force)
+
+
 def fail(message: str) -> int:
     """Print one error line and return the bad-input status."""
     print(f"error: {message}", file=sys.stderr)
@@ -106,16 +197,23 @@ def main(argv: list[str] | None = None) -> int:
     from .errors import ConfigError
     from .runtime import RuntimeSetupError, init
 
-    overrides = list(args.overrides)
-    if args.duration is not None:
-        overrides.append(f"simulation.duration={args.duration!r}")
-    if args.seed is not None:
-        overrides.append(f"simulation.seed={args.seed}")
-    if args.frames is not None and args.frames < 1:
-        return fail("--frames must be at least 1")
     try:
-        scene = load_scene(args.scene, overrides)
-    except ConfigError as exc:
+        overrides = option_overrides(args)
+    except ValueError as exc:
+        return fail(str(exc))
+    resume = None
+    try:
+        if args.resume is not None:
+            if args.scene is not None:
+                return fail("give a scene or --resume OUT_DIR, not both")
+            resume, scene = resume_point(args.resume, overrides, args.force)
+            out = args.resume
+        elif args.scene is None:
+            return fail("name a scene (see 'python -m taichi_sph list') or --resume OUT_DIR")
+        else:
+            scene = load_scene(args.scene, overrides)
+            out = args.out if args.out is not None else Path("out") / scene.name
+    except (ConfigError, ValueError) as exc:
         return fail(str(exc))
     try:
         init(args.arch, scene.simulation.precision, quiet=args.quiet)
@@ -123,17 +221,18 @@ def main(argv: list[str] | None = None) -> int:
         return fail(str(exc))
     from .run import COMPLETED, UNSTABLE, run_scene
 
-    out = args.out if args.out is not None else Path("out") / scene.name
     try:
-        report = run_scene(scene, out, frames=args.frames, quiet=args.quiet)
+        report = run_scene(scene, out, frames=args.frames, quiet=args.quiet, resume=resume)
     except OSError as exc:
         return fail(f"cannot write to {out}: {exc.strerror or exc}")
     except ValueError as exc:
-        return fail(f"{args.scene}: {exc}")
+        return fail(f"{args.scene or args.resume}: {exc}")
     if report.status == COMPLETED:
         if not args.quiet:
+            what = report.video if report.video is not None else "no video"
+            snaps = f", {report.snapshots} snapshots" if report.snapshots else ""
             print(
-                f"wrote {report.video} ({report.frames} frames, {report.steps} steps, "
+                f"wrote {what} ({report.frames} frames{snaps}, {report.steps} steps, "
                 f"{report.simulated_time:.2f} s simulated in {report.wall_time:.1f} s)"
             )
             if report.layering is not None:
@@ -150,9 +249,16 @@ def main(argv: list[str] | None = None) -> int:
                     f"change{solid}, largest concentration {b['max_concentration']:.3g}"
                 )
         return EXIT_OK
+    what = report.video if report.video is not None else "no video"
+    again = ""
+    if report.checkpoint_frame is not None:
+        again = (
+            f"; checkpoint at frame {report.checkpoint_frame}: continue with "
+            f"python -m taichi_sph --resume {out}"
+        )
     print(
-        f"stopped: {report.reason}; wrote {report.video} ({report.frames} frames) and "
-        f"{report.manifest}",
+        f"stopped: {report.reason}; wrote {what} ({report.frames} frames) and "
+        f"{report.manifest}{again}",
         file=sys.stderr,
     )
     return EXIT_UNSTABLE if report.status == UNSTABLE else EXIT_INTERRUPTED

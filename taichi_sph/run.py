@@ -22,15 +22,19 @@ import imageio
 import numpy as np
 import taichi as ti
 
-from . import __version__, runtime
+from . import __version__, checkpoint, runtime
+from .checkpoint import CHECKPOINT_NAME, Checkpoint, Progress
 from .colours import default_range
 from .config import SceneConfig
+from .config_io import scene_to_raw
 from .layering import Layering, layering
-from .progress import Progress
+from .progress import Progress as ProgressBar
 from .render import Renderer
 from .scenes import Stepping, build_system, choose_stepping
+from .sinks import open_sink
+from .snapshots import Snapshots, particle_fields, write_npz
 from .system import ParticleSystem
-from .video import PreviewStrip, VideoWriter
+from .video import PreviewStrip
 
 COMPLETED, UNSTABLE, INTERRUPTED = "completed", "unstable", "interrupted"
 
@@ -46,21 +50,18 @@ class RunReport:
     simulated_time: float = 0.0
     wall_time: float = 0.0
     timings: dict = field(
-        default_factory=lambda: {"setup": 0.0, "simulate": 0.0, "render": 0.0, "encode": 0.0}
+        default_factory=lambda: dict.fromkeys(
+            ("setup", "simulate", "render", "encode", "snapshots", "checkpoint"), 0.0
+        )
     )
-    video: Path | None = None
+    video: Path | None = None  # the MP4 or GIF, or the folder of PNG frames
     manifest: Path | None = None
     preview: Path | None = None
+    snapshots: int = 0
+    checkpoint_frame: int | None = None  # frames covered by the last checkpoint written
+    resumed_at: int | None = None  # the frame a resumed run continued from
     layering: Layering | None = None  # with several liquids: how they layered at the end
     solute: dict | None = None  # with solutes: the solute budget (see solute_budget)
-
-
-class _TerminatedError(Exception):
-    pass
-
-
-def _on_sigterm(signum, frame):
-    raise _TerminatedError
 
 
 def frame_count(scene: SceneConfig, frames: int | None) -> int:
@@ -106,69 +107,173 @@ def scene_colour_range(scene: SceneConfig) -> tuple[float, float]:
 
 
 def run_scene(
-    scene: SceneConfig, out_dir: Path, *, frames: int | None = None, quiet: bool = False
+    scene: SceneConfig,
+    out_dir: Path,
+    *,
+    frames: int | None = None,
+    quiet: bool = False,
+    resume: Checkpoint | None = None,
+    on_frame=None,
 ) -> RunReport:
-    """Run ``scene`` into ``out_dir`` and return the :class:`RunReport`."""
+    """Run ``scene`` into ``out_dir`` and return the :class:`RunReport`; with ``resume``
+    continue from that checkpoint and append to the outputs already there. ``on_frame(k,
+    system)`` is called after each frame is written."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    report = RunReport(video=out_dir / f"{scene.name}.mp4", manifest=out_dir / "manifest.json")
+    report = RunReport(manifest=out_dir / "manifest.json")
     started = datetime.datetime.now(datetime.timezone.utc)
     wall0 = time.perf_counter()
     system = build_system(scene)
-    stepping = choose_stepping(scene, system)
-    n_frames = frame_count(scene, frames)
-    write_config(scene, system, stepping, out_dir / "config.json")
-    renderer = make_renderer(scene, system)
+    if resume is None:
+        stepping = choose_stepping(scene, system)
+        progress = Progress(0, 0, stepping.dt, stepping.steps_per_frame, 0)
+        progress.n_frames = frame_count(scene, frames)
+        write_config(scene, system, stepping, out_dir / "config.json")
+        outputs: dict = {"solute_start": system.total_solute() if system.solutes else None}
+    else:
+        system.restore(resume.state)
+        progress = resume.progress
+        stepping = Stepping(progress.dt, progress.steps_per_frame)
+        if frames is not None or scene_to_raw(scene) != resume.scene_raw:
+            progress.n_frames = max(progress.frame, frame_count(scene, frames))
+        outputs = progress.outputs
+        report.steps = progress.steps
+        report.frames = progress.frame
+        report.resumed_at = progress.frame
+        for phase, seconds in outputs.get("timings", {}).items():
+            report.timings[phase] += seconds
+    n_frames = progress.n_frames
+    out = scene.output
+    sink = open_sink(
+        out.format,
+        out_dir,
+        scene.name,
+        scene.render.fps,
+        scene.render.quality,
+        resume=outputs.get("sink"),
+    )
+    snapshots = Snapshots(
+        out_dir, out.snapshot_every, out.snapshot_formats, taken=outputs.get("snapshots", ())
+    )
+    snapshots.forget_after(progress.frame - 1)
+    renderer = make_renderer(scene, system) if sink.renders else None
+    preview = PreviewStrip(out_dir / "preview.png", n_frames)
+    if resume is not None:
+        preview.thumbs = list(resume.thumbs)
+    checkpoint_path = out_dir / CHECKPOINT_NAME
     if not quiet:
         rt = runtime.current()
+        again = f", resumed at frame {progress.frame}" if resume is not None else ""
         print(
             f"taichi_sph {__version__}: {scene.name} on {rt.arch} ({rt.precision}), "
             f"{system.n_particles} particles, dt = {stepping.dt:.3g} s, "
-            f"{(n_frames - 1) * stepping.steps_per_frame} steps, {n_frames} frames",
+            f"{(n_frames - 1) * stepping.steps_per_frame} steps, {n_frames} frames{again}",
             flush=True,
         )
-    solute_start = system.total_solute() if system.solutes else None
-    bar = Progress(n_frames, scene.name, enabled=not quiet)
-    preview = PreviewStrip(out_dir / "preview.png", n_frames)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    bar = ProgressBar(n_frames, scene.name, enabled=not quiet)
+    stop = _StopRequest()
+    prior_wall = outputs.get("wall_time", 0.0)
+    into_frame = outputs.get("steps_into_frame", 0)
+
+    def save_checkpoint() -> None:
+        outputs.update(
+            sink=sink.checkpoint(),
+            snapshots=snapshots.as_list(),
+            timings=dict(report.timings),
+            steps_into_frame=into_frame,
+            wall_time=prior_wall + time.perf_counter() - wall0,
+        )
+        progress.frame, progress.steps, progress.outputs = report.frames, report.steps, outputs
+        checkpoint.save(checkpoint_path, system.restorable(), progress, scene, preview.thumbs)
+        report.checkpoint_frame = report.frames
+
     clock = time.perf_counter()
-    report.timings["setup"] = clock - wall0
+    report.timings["setup"] += clock - wall0
+    if report.frames == 0:
+        system.compute_density()  # the fields frame 0 draws and records
     try:
-        with VideoWriter(report.video, scene.render.fps, scene.render.quality) as video:
-            for k in range(n_frames):
+        with stop:
+            for k in range(report.frames, n_frames):
                 if k > 0:
-                    for _ in range(stepping.steps_per_frame):
+                    while into_frame < stepping.steps_per_frame and not stop.requested:
                         system.step(stepping.dt)
-                    report.steps += stepping.steps_per_frame
+                        into_frame += 1
+                        report.steps += 1
                     report.simulated_time = report.steps * stepping.dt
-                    problem = system.instability(report.simulated_time)
                     clock = _lap(report, "simulate", clock)
+                    if stop.requested:
+                        report.status, report.reason = INTERRUPTED, stop.reason
+                        break
+                    problem = system.instability(report.simulated_time)
                     if problem:
                         report.status, report.reason = UNSTABLE, problem
+                        write_npz(
+                            out_dir / "unstable.npz",
+                            particle_fields(system),
+                            time=report.simulated_time,
+                            step=report.steps,
+                            frame=k,
+                        )
                         break
-                image = renderer.render(system.state, system.n_particles)
-                clock = _lap(report, "render", clock)
-                video.append(image)
-                preview.offer(k, image)
-                report.frames += 1
-                clock = _lap(report, "encode", clock)
+                into_frame = 0
+                if renderer is not None:
+                    image = renderer.render(system.state, system.n_particles)
+                    clock = _lap(report, "render", clock)
+                    sink.append(k, image)
+                    preview.offer(k, image)
+                    clock = _lap(report, "encode", clock)
+                if snapshots.due(k, last=k == n_frames - 1):
+                    snapshots.take(system, frame=k, time=report.simulated_time, step=report.steps)
+                    clock = _lap(report, "snapshots", clock)
+                report.frames = k + 1
                 bar.update(k + 1, f"t={report.simulated_time:.2f}s")
-    except (KeyboardInterrupt, _TerminatedError) as exc:
-        report.status = INTERRUPTED
-        report.reason = (
-            "interrupted by Ctrl-C"
-            if isinstance(exc, KeyboardInterrupt)
-            else ("terminated by SIGTERM")
-        )
+                if on_frame is not None:
+                    on_frame(k, system)
+                every = out.checkpoint_every
+                if every and k % every == 0 and 0 < k < n_frames - 1:
+                    save_checkpoint()
+                    clock = _lap(report, "checkpoint", clock)
+            else:
+                report.simulated_time = report.steps * stepping.dt
+            if report.status == INTERRUPTED:
+                save_checkpoint()
     finally:
-        signal.signal(signal.SIGTERM, previous)
         bar.finish()
+        done = report.status == COMPLETED
+        report.video = sink.finish(done)
+        if done:
+            checkpoint_path.unlink(missing_ok=True)
         report.preview = preview.save()
+        report.snapshots = len(snapshots.taken)
         report.layering = final_layering(scene, system)
-        if solute_start is not None and not system.non_finite_count():
-            report.solute = solute_budget(system, solute_start)
-        report.wall_time = time.perf_counter() - wall0
+        if outputs.get("solute_start") is not None and not system.non_finite_count():
+            report.solute = solute_budget(system, outputs["solute_start"])
+        report.wall_time = prior_wall + time.perf_counter() - wall0
+        outputs["wall_time"] = report.wall_time
         write_manifest(report, scene, system, stepping, started, report.manifest)
     return report
+
+
+class _StopRequest:
+    """Turns Ctrl-C and SIGTERM into a request that the run loop honours between two steps,
+    so a checkpoint always holds a whole number of steps (restores the old handlers on exit)."""
+
+    def __init__(self):
+        self.requested = False
+        self.reason = ""
+
+    def _handler(self, signum, frame):
+        self.requested = True
+        self.reason = (
+            "interrupted by Ctrl-C" if signum == signal.SIGINT else "terminated by SIGTERM"
+        )
+
+    def __enter__(self):
+        self._old = {s: signal.signal(s, self._handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def __exit__(self, *exc):
+        for s, handler in self._old.items():
+            signal.signal(s, handler)
 
 
 def solute_budget(system: ParticleSystem, start: float) -> dict:
@@ -247,6 +352,11 @@ def write_manifest(
         "status": report.status,
         "reason": report.reason,
         "video": report.video.name if report.video else None,
+        "format": scene.output.format,
+        "snapshots": report.snapshots,
+        "checkpoint": CHECKPOINT_NAME if report.checkpoint_frame is not None else None,
+        "checkpoint_frames": report.checkpoint_frame,
+        "resumed_at_frame": report.resumed_at,
         "preview": report.preview.name if report.preview else None,
         "frames": report.frames,
         "fps": scene.render.fps,
