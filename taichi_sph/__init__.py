@@ -16,4 +16,14 @@ from .system import ParticleSystem  # noqa: E402
 
 __version__ = "0.1.0"
 
-__all__ = ["Liquid", "LiquidGroup", "ParticleSystem", "__version__", "init"]
+from .simulation import Simulation, UnstableError  # noqa: E402
+
+__all__ = [
+    "Liquid",
+    "LiquidGroup",
+    "ParticleSystem",
+    "Simulation",
+    "UnstableError",
+    "__version__",
+    "init",
+]

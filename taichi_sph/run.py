@@ -236,6 +236,8 @@ def run_scene(
                 report.simulated_time = report.steps * stepping.dt
             if report.status == INTERRUPTED:
                 save_checkpoint()
+    except KeyboardInterrupt:  # raised by code, not by a signal: the state may be mid-step
+        report.status, report.reason = INTERRUPTED, "interrupted by Ctrl-C"
     finally:
         bar.finish()
         done = report.status == COMPLETED

@@ -68,12 +68,16 @@ class Mp4Sink:
     def finish(self, done: bool) -> Path | None:
         """Join the segments into the MP4; with ``done`` (the run completed) remove them."""
         self._close_segment()
-        parts = [self.folder / s[0] for s in self.segments if s[1] > 0]
+        parts = [(self.folder / s[0], s[1]) for s in self.segments if s[1] > 0]
         if not parts:
             return None
         tmp = self.path.with_name(self.path.stem + ".joining.mp4")
         listing = self.folder / "segments.txt"
-        listing.write_text("".join(f"file '{p.name}'\n" for p in parts))
+        # each segment's exact length: the files round theirs to milliseconds, which would
+        # shift every later frame by up to a millisecond per segment
+        listing.write_text(
+            "".join(f"file '{p.name}'\nduration {n / self.fps:.9f}\n" for p, n in parts)
+        )
         command = [
             imageio_ffmpeg.get_ffmpeg_exe(),
             "-y",

@@ -36,6 +36,8 @@ class VideoWriter:
                 str(int(quality)),
                 "-preset",
                 ENCODER_PRESET,
+                "-bf",
+                "0",  # no B-frames: segments then join by stream copy with exact timing
                 "-movflags",
                 "+faststart",
             ],

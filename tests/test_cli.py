@@ -1,6 +1,8 @@
 """The command line: a whole run's files, listing, and one-line errors for bad input."""
 
 import json
+import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -98,14 +100,17 @@ def test_unstable_run_stops_and_keeps_its_video(tiny, tmp_path, capsys):
 
 
 @pytest.mark.video
-def test_interrupted_run_leaves_playable_video(tiny, tmp_path, monkeypatch):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_run_leaves_playable_video_and_a_checkpoint(
+    tiny, tmp_path, monkeypatch, signum
+):
     calls = {"n": 0}
     real_step = ParticleSystem.step
 
     def step(self, dt):
         calls["n"] += 1
-        if calls["n"] > 30:
-            raise KeyboardInterrupt
+        if calls["n"] == 30:
+            os.kill(os.getpid(), signum)  # Ctrl-C or SIGTERM in the middle of a frame
         real_step(self, dt)
 
     monkeypatch.setattr(ParticleSystem, "step", step)
@@ -113,7 +118,12 @@ def test_interrupted_run_leaves_playable_video(tiny, tmp_path, monkeypatch):
     assert run_cli(tiny, "--out", out, "--frames", "50", "--quiet") == cli.EXIT_INTERRUPTED
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "interrupted"
+    assert manifest["reason"] == (
+        "interrupted by Ctrl-C" if signum == signal.SIGINT else "terminated by SIGTERM"
+    )
     assert len(frames_in(out / "tiny.mp4")) == manifest["frames"] >= 1
+    assert manifest["steps"] == 30  # it stopped between two steps, inside a frame
+    assert (out / "checkpoint.npz").exists()
 
 
 def test_list_shows_builtin_scenes(capsys):
