@@ -23,7 +23,7 @@ from . import __version__
 from .config import SceneConfig
 from .config_io import parse_scene, scene_to_raw
 from .errors import ConfigError
-from .snapshots import _atomic
+from .snapshots import atomic_write
 
 CHECKPOINT_NAME = "checkpoint.npz"
 STATE_KEYS = ("positions", "velocities", "solute", "group_masses", "laplacian_scale")
@@ -64,7 +64,7 @@ def save(path: Path, state: dict, progress: Progress, scene: SceneConfig, thumbs
     arrays = {f"state_{k}": np.asarray(v) for k, v in state.items()}
     for k, thumb in enumerate(thumbs):
         arrays[f"thumb_{k:02d}"] = thumb
-    _atomic(path, lambda f: np.savez(f, meta=np.array(json.dumps(meta)), **arrays))
+    atomic_write(path, lambda f: np.savez(f, meta=np.array(json.dumps(meta)), **arrays))
 
 
 def load(path: Path) -> Checkpoint:

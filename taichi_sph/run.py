@@ -32,7 +32,7 @@ from .progress import Progress as ProgressBar
 from .render import Renderer
 from .scenes import Stepping, build_system, choose_stepping
 from .sinks import open_sink
-from .snapshots import Snapshots, particle_fields, write_npz
+from .snapshots import Snapshots, atomic_write, particle_fields, write_npz
 from .system import ParticleSystem
 from .video import PreviewStrip
 
@@ -403,6 +403,5 @@ def _plain(obj):
 
 def _write_json(path: Path, data: dict) -> None:
     """Write ``data`` atomically (temporary file, then rename)."""
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_plain(data), indent=2) + "\n")
-    tmp.replace(path)
+    text = json.dumps(_plain(data), indent=2) + "\n"
+    atomic_write(path, lambda f: f.write(text.encode()))

@@ -60,7 +60,7 @@ def write_npz(
 ) -> None:
     """``fields`` with ``time``, ``step`` and ``frame`` as one ``.npz`` (written atomically)."""
     meta = {"time": np.float64(time), "step": np.int64(step), "frame": np.int64(frame)}
-    _atomic(path, lambda f: np.savez(f, **fields, **meta))
+    atomic_write(path, lambda f: np.savez(f, **fields, **meta))
 
 
 def _binary(values: np.ndarray) -> str:
@@ -127,7 +127,7 @@ def vtp_text(fields: dict[str, np.ndarray]) -> str:
 def write_vtp(path: Path, fields: dict[str, np.ndarray]) -> None:
     """One snapshot as a ``.vtp`` file (written atomically)."""
     text = vtp_text(fields)
-    _atomic(path, lambda f: f.write(text.encode("ascii")))
+    atomic_write(path, lambda f: f.write(text.encode("ascii")))
 
 
 def pvd_text(entries: list[tuple[float, str]]) -> str:
@@ -145,7 +145,7 @@ def pvd_text(entries: list[tuple[float, str]]) -> str:
     return "\n".join(lines)
 
 
-def _atomic(path: Path, write) -> None:
+def atomic_write(path: Path, write) -> None:
     """Write through ``write(file)`` into a temporary file, flush it to disk, then rename it
     over ``path``: a crash leaves either the old file or the new one, never half of one."""
     tmp = path.with_name(path.name + ".tmp")
@@ -215,7 +215,7 @@ class Snapshots:
         vtp = [(s.time, f) for s in self.taken for f in s.files if f.endswith(".vtp")]
         if vtp:
             text = pvd_text(vtp)
-            _atomic(self.out_dir / COLLECTION, lambda f: f.write(text.encode("ascii")))
+            atomic_write(self.out_dir / COLLECTION, lambda f: f.write(text.encode("ascii")))
 
     def as_list(self) -> list[dict]:
         """The snapshots taken, as plain dictionaries (for the checkpoint and the manifest)."""

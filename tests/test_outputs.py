@@ -20,7 +20,7 @@ from taichi_sph import Simulation, checkpoint, cli, runtime
 from taichi_sph.config_io import load_scene
 from taichi_sph.errors import ConfigError
 from taichi_sph.run import run_scene
-from taichi_sph.snapshots import _atomic
+from taichi_sph.snapshots import atomic_write
 
 SMALL = """\
 description = "a small dam break with a salty corner, for output tests"
@@ -306,7 +306,7 @@ def test_a_crash_while_writing_keeps_the_previous_file(tmp_path):
         raise OSError("disk full")
 
     with pytest.raises(OSError):
-        _atomic(path, half_then_crash)
+        atomic_write(path, half_then_crash)
     assert path.read_bytes() == b"the previous checkpoint"
     assert list(tmp_path.iterdir()) == [path]
 
