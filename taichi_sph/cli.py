@@ -20,6 +20,7 @@ commands:
   python -m taichi_sph list              list the built-in scenes
   python -m taichi_sph validate [CASE]   compare with experiment and analytic solutions
   python -m taichi_sph bench             particle-steps per second by particle count
+  python -m taichi_sph sweep SWEEP.toml  a parameter sweep (local pool or Ray), its summary
 """
 
 
@@ -188,6 +189,10 @@ def main(argv: list[str] | None = None) -> int:
         from .bench import main as bench
 
         return bench(argv[1:])
+    if argv and argv[0] == "sweep":
+        from .sweeps.command import main as sweep
+
+        return sweep(argv[1:])
     if argv and argv[0] == "validate":
         from .validation.command import main as validate
 

@@ -122,26 +122,15 @@ def test_snapshots_hold_every_field_and_vtk_reads_them_back(small, tmp_path):
     assert np.load(out / "snapshots/state_00015.npz")["concentration"].max() > 0
 
 
+def run_cli(*args):
+    return cli.main([str(a) for a in args] + ["--arch", runtime.default_arch()])
+
+
 def test_gif_and_png_formats_and_no_video(small, tmp_path):
     for kind in ("gif", "png"):
         out = tmp_path / kind
-        assert (
-            cli.main(
-                [
-                    str(small),
-                    "--out",
-                    str(out),
-                    "--frames",
-                    "4",
-                    "--quiet",
-                    "--format",
-                    kind,
-                    "--resolution",
-                    "80x48",
-                ]
-            )
-            == 0
-        )
+        options = ("--frames", 4, "--quiet", "--format", kind, "--resolution", "80x48")
+        assert run_cli(small, "--out", out, *options) == 0
         if kind == "gif":
             frames = imageio.mimread(str(out / "small.gif"))
             assert len(frames) == 4 and frames[0].shape[:2] == (48, 80)
@@ -151,22 +140,8 @@ def test_gif_and_png_formats_and_no_video(small, tmp_path):
             assert [f.name for f in files] == [f"frame_{k:05d}.png" for k in range(4)]
             assert imageio.imread(str(files[0])).shape == (48, 80, 3)
     out = tmp_path / "none"
-    assert (
-        cli.main(
-            [
-                str(small),
-                "--out",
-                str(out),
-                "--frames",
-                "4",
-                "--quiet",
-                "--no-video",
-                "--snapshot-every",
-                "3",
-            ]
-        )
-        == 0
-    )
+    options = ("--frames", 4, "--quiet", "--no-video", "--snapshot-every", 3)
+    assert run_cli(small, "--out", out, *options) == 0
     assert not list(out.glob("*.mp4")) and not (out / "preview.png").exists()
     assert sorted(p.name for p in (out / "snapshots").glob("*.npz")) == [
         "state_00000.npz",

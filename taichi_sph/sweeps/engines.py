@@ -1,0 +1,94 @@
+"""Where a sweep's members run: a local process pool, or a Ray cluster.
+
+Both take the members' tasks and call ``done(result)`` as each member ends, and
+``running(count)`` when the number of running members changes; neither retries a member on
+its own (a re-run of the sweep decides that). The local pool is Python's
+``concurrent.futures.ProcessPoolExecutor`` with fresh ("spawn") worker processes, one member
+per process, so a member's Taichi runtime never outlives it. Ray is used through its public
+API (``ray.init``, ``ray.remote``, ``ray.wait``); ``address="local"`` starts a Ray instance on
+this machine, any other address joins that cluster.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from .member import FAILED, run_member
+
+
+def worker_died(task: dict, why: str) -> dict:
+    """The failed result of a member whose worker process died."""
+    return {
+        "member": task["index"],
+        "status": FAILED,
+        "reason": f"its worker died ({why})",
+        "parameters": task["parameters"],
+        "metrics": dict.fromkeys(task["metric_names"]),
+    }
+
+
+def run_local(tasks: list[dict], workers: int, done: Callable, running: Callable) -> None:
+    """Run ``tasks`` on ``workers`` local processes."""
+    if not tasks:
+        return
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=1) as pool:
+        futures = {pool.submit(run_member, task): task for task in tasks}
+        pending = set(futures)
+        while pending:
+            running(min(workers, len(pending)))
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                try:
+                    done(future.result())
+                except BrokenProcessPool:
+                    done(worker_died(futures[future], "the process pool broke"))
+    running(0)
+
+
+def run_ray(
+    tasks: list[dict], workers: int, address: str, done: Callable, running: Callable
+) -> None:
+    """Run ``tasks`` on Ray at ``address`` ("local": a new instance here with ``workers``
+    CPUs)."""
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("the Ray engine needs Ray: pip install 'taichi_sph[sweep]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address == "local":
+            ray.init(
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(_paths())}},
+            )
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_member)
+        refs = {remote.remote(task): task for task in tasks}
+        pending = list(refs)
+        while pending:
+            running(min(workers, len(pending)))
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                try:
+                    done(ray.get(ref))
+                except ray.exceptions.RayError as exc:
+                    done(worker_died(refs[ref], str(exc).splitlines()[0]))
+        running(0)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _paths() -> list[str]:
+    """This package's parent folder, so that Ray's workers import the same taichi_sph."""
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return [here]

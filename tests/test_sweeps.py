@@ -1,0 +1,202 @@
+"""Sweeps: members in a local pool and on Ray, failures recorded with their reasons, re-runs
+that only run what is unfinished, and a LagrangeBench-style dataset read back with h5py."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from taichi_sph.errors import ConfigError
+from taichi_sph.sweeps import command
+from taichi_sph.sweeps.dataset import split_members
+from taichi_sph.sweeps.spec import load_sweep
+
+TINY = """\
+description = "tiny dam break for sweeps"
+[domain]
+lower = [0.0, 0.0]
+upper = [1.0, 0.6]
+[simulation]
+particle_spacing = 0.05
+smoothing_length = 0.105
+duration = 0.3
+[[liquids]]
+name = "water"
+bulk_modulus = 400.0
+viscosity = 30.0
+[[liquids.shapes]]
+kind = "box"
+lower = [0.0, 0.0]
+upper = [0.3, 0.5]
+[render]
+width = 160
+height = 96
+"""
+
+TIMING = ("wall_time", "particle_steps_per_second")
+
+
+def sweep_file(tmp_path, values, extra=""):
+    (tmp_path / "tiny.toml").write_text(TINY)
+    path = tmp_path / "visc.toml"
+    path.write_text(
+        'scene = "tiny.toml"\n[[parameters]]\nkey = "liquids.water.viscosity"\n'
+        f"values = {values!r}\n[metrics]\nfront_at = [0.1, 0.3]\n{extra}"
+    )
+    return path
+
+
+def table(out):
+    with open(out / "summary.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_local_sweep_records_every_member_and_why_some_failed(tmp_path, capsys):
+    path = sweep_file(tmp_path, [20.0, 40.0, 1e-9, -5.0])
+    out = tmp_path / "out"
+    code = command.main([str(path), "--out", str(out), "--workers", "2", "--quiet"])
+    assert code == command.EXIT_FAILED_MEMBERS
+    rows = table(out)
+    assert [r["member"] for r in rows] == ["0", "1", "2", "3"]
+    assert [r["status"] for r in rows] == ["finished", "finished", "failed", "failed"]
+    assert "sound speed" in rows[2]["reason"]  # blew up
+    assert rows[3]["reason"].startswith("bad parameters") and "viscosity" in rows[3]["reason"]
+    for k in range(4):
+        assert json.loads((out / f"member_{k:03d}" / "result.json").read_text())["member"] == k
+    fast, slow = (float(rows[k]["front_at_0.3s"]) for k in (0, 1))
+    assert 0.3 < slow < fast < 1.0  # the front moved, and less when more viscous
+    assert float(rows[0]["front_at_0.1s"]) < fast
+    assert rows[2]["final_kinetic_energy"] == ""  # no metrics from a run that blew up
+    assert (out / "summary.png").stat().st_size > 10_000
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["members"][1]["liquids.water.viscosity"] == 40.0
+
+
+def test_ray_in_local_mode_gives_the_same_summary(tmp_path):
+    path = sweep_file(tmp_path, [20.0, 1e-9, 40.0])
+    local, ray = tmp_path / "local", tmp_path / "ray"
+    assert command.main([str(path), "--out", str(local), "--workers", "2", "--quiet"]) == 1
+    assert (
+        command.main(
+            [str(path), "--out", str(ray), "--workers", "2", "--quiet", "--address", "local"]
+        )
+        == 1
+    )
+    strip = [{k: v for k, v in r.items() if k not in TIMING} for r in table(local)]
+    assert strip == [{k: v for k, v in r.items() if k not in TIMING} for r in table(ray)]
+    assert json.loads((ray / "summary.json").read_text())["engine"] == "ray (local)"
+
+
+def test_a_killed_sweep_runs_only_its_unfinished_members_again(tmp_path):
+    path = sweep_file(tmp_path, [20.0, 30.0, 40.0, 1e-9])
+    out = tmp_path / "out"
+    sweep = [sys.executable, "-m", "taichi_sph", "sweep", str(path), "--out", str(out), "--quiet"]
+    victim = subprocess.Popen(sweep, start_new_session=True)
+    first = out / "member_000" / "result.json"
+    deadline = time.monotonic() + 240
+    while not first.exists():
+        assert victim.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(victim.pid, signal.SIGKILL)  # the sweep and its worker
+    victim.wait()
+    before = json.loads(first.read_text())
+    assert not (out / "member_003" / "result.json").exists()
+    assert command.main([str(path), "--out", str(out), "--quiet"]) == 1
+    assert json.loads(first.read_text()) == before  # finished: not run again
+    rows = table(out)
+    assert [r["status"] for r in rows] == ["finished", "finished", "finished", "failed"]
+    info = json.loads((out / "summary.json").read_text())
+    assert info["members_run_this_time"] == 3
+    pids = {
+        k: json.loads((out / f"member_{k:03d}/result.json").read_text())["pid"] for k in range(4)
+    }
+    assert command.main([str(path), "--out", str(out), "--quiet"]) == 1  # nothing left
+    assert json.loads((out / "summary.json").read_text())["members_run_this_time"] == 0
+    assert command.main([str(path), "--out", str(out), "--quiet", "--retry-failed"]) == 1
+    again = {
+        k: json.loads((out / f"member_{k:03d}/result.json").read_text())["pid"] for k in range(4)
+    }
+    assert [again[k] == pids[k] for k in range(4)] == [True, True, True, False]
+    other = sweep_file(tmp_path, [1.0, 2.0])
+    assert command.main([str(other), "--out", str(out), "--quiet"]) == command.EXIT_BAD_INPUT
+
+
+def test_dataset_reopens_with_the_shapes_and_statistics_its_metadata_claims(tmp_path):
+    path = sweep_file(tmp_path, [20.0, 25.0, 30.0, 40.0])
+    out = tmp_path / "out"
+    args = [str(path), "--out", str(out), "--workers", "2", "--quiet"]
+    assert command.main(args + ["--dataset", "lagrangebench"]) == 0
+    meta = json.loads((out / "dataset" / "metadata.json").read_text())
+    splits = meta["members"]
+    assert sorted(splits["train"] + splits["valid"] + splits["test"]) == [0, 1, 2, 3]
+    assert len(splits["valid"]) == len(splits["test"]) == 1
+    frames = 10  # 0.3 s at 30 frames per second, both ends
+    train = []
+    for split in ("train", "valid", "test"):
+        with h5py.File(out / "dataset" / f"{split}.h5", "r") as f:
+            assert len(f) == meta[f"num_trajs_{split}"] == len(splits[split])
+            for k, member in enumerate(splits[split]):
+                group = f[f"{k:05d}"]
+                assert group.attrs["member"] == member
+                pos = group["position"][:]
+                assert pos.shape == (frames, 60, 2) == (meta[f"sequence_length_{split}"], 60, 2)
+                assert np.array_equal(group["particle_type"][:], np.zeros(60))
+                trajectory = np.load(out / f"member_{member:03d}" / "trajectory.npz")
+                assert np.array_equal(pos, trajectory["position"])
+                if split == "train":
+                    train.append(pos.astype(np.float64))
+    vel = np.concatenate([np.diff(p, axis=0).reshape(-1, 2) for p in train])
+    acc = np.concatenate([(p[2:] - 2 * p[1:-1] + p[:-2]).reshape(-1, 2) for p in train])
+    np.testing.assert_allclose(meta["vel_mean"], vel.mean(axis=0), rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(meta["vel_std"], vel.std(axis=0), rtol=1e-6)
+    np.testing.assert_allclose(meta["acc_mean"], acc.mean(axis=0), rtol=1e-5, atol=1e-12)
+    np.testing.assert_allclose(meta["acc_std"], acc.std(axis=0), rtol=1e-5)
+    assert meta["bounds"] == [[0.0, 1.0], [0.0, 0.6]] and meta["dim"] == 2
+    assert meta["default_connectivity_radius"] == 0.105 and meta["num_particles_max"] == 60
+    assert meta["dt"] * meta["write_every"] == pytest.approx(1 / 30)
+
+
+def test_sweep_files_expand_and_reject_mistakes(tmp_path):
+    (tmp_path / "tiny.toml").write_text(TINY)
+
+    def spec(text):
+        path = tmp_path / "s.toml"
+        path.write_text('scene = "tiny.toml"\n' + text)
+        return load_sweep(path)
+
+    s = spec(
+        'seed = 4\n[[parameters]]\nkey = "liquids.water.viscosity"\n'
+        "range = {start = 1.0, stop = 100.0, num = 3, log = true}\n"
+        '[[parameters]]\nkey = "simulation.jitter"\n'
+        "random = {low = 0.0, high = 0.1, count = 2}\n"
+    )
+    members = s.members()
+    assert len(members) == 6
+    assert [m["liquids.water.viscosity"] for m in members[::2]] == pytest.approx([1, 10, 100])
+    draws = [m["simulation.jitter"] for m in members[:2]]
+    assert all(0 <= d < 0.1 for d in draws) and draws[0] != draws[1]
+    random = '[[parameters]]\nkey = "simulation.jitter"\n'
+    random += "random = {low = 0.0, high = 0.1, count = 2}\n"
+    assert spec("seed = 4\n" + random).members() == spec("seed = 4\n" + random).members()
+    assert spec("seed = 5\n" + random).members() != spec("seed = 4\n" + random).members()
+    for text, message in [
+        (
+            '[[parameters]]\nkey = "x.y"\nvalues = [1]\nrange = {start=0, stop=1, num=2}\n',
+            "exactly one of",
+        ),
+        ('[[parameters]]\nkey = "x.y"\nvalues = []\n', "non-empty list"),
+        ('[[parameters]]\nkey = "nodot"\nvalues = [1]\n', "dotted config key"),
+        ('[[parameters]]\nkey = "x.y"\nvalues = [1]\n[metrics]\nspeed = true\n', "not a metric"),
+        ("", r"at least one \[\[parameters\]\]"),
+        ('[[parameters]]\nkey = "x.y"\nvalues = [1]\nbogus = 1\n', "not a parameter key"),
+    ]:
+        with pytest.raises(ConfigError, match=message):
+            spec(text)
+    assert split_members([0, 1, 2, 3, 4], 0) == split_members([4, 3, 2, 1, 0], 0)
