@@ -8,8 +8,9 @@ when asked. With a dataset requested the member also keeps ``trajectory.npz``: t
 of every particle at every frame (frames, particles, 2) and each particle's type (its group).
 
 Metrics: the surge front at a time is :func:`taichi_sph.validation.measure.surge_front` at
-the frame nearest that time; the final kinetic energy is that of the last frame; the speed is
-the manifest's particle-steps per second.
+the frame nearest that time; the final kinetic energy, ``sum m |v|^2 / 2`` at the last frame,
+is summed on the host in float64 (so it does not depend on the number of threads); the speed
+is the manifest's particle-steps per second.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ class _Recorder:
     """The ``on_frame`` hook of a member's run: metrics at the frames they need, and the
     trajectory when a dataset is wanted."""
 
-    def __init__(self, scene, front_at, trajectory: bool):
+    def __init__(self, scene, front_at, trajectory: bool, last: int):
+        self.last = last
         self.fps = scene.render.fps
         self.spacing = scene.simulation.particle_spacing
         self.lower = scene.domain.lower
@@ -59,7 +61,9 @@ class _Recorder:
             self.positions.append(system.positions().astype(np.float32))
             if self.types is None:
                 self.types = system.group_ids().astype(np.int32)
-        self.kinetic = system.kinetic_energy()
+        if k == self.last:  # on the host in float64: the same bits whatever the threads
+            v = system.velocities().astype(np.float64)
+            self.kinetic = float(0.5 * np.sum(system.masses() * np.sum(v * v, axis=1)))
 
 
 def run_member(task: dict) -> dict:
@@ -100,7 +104,7 @@ def _reason(exc: Exception) -> str:
 def _simulate(task: dict, folder: Path) -> dict:
     from .. import runtime
     from ..config_io import load_scene
-    from ..run import COMPLETED, run_scene
+    from ..run import COMPLETED, frame_count, run_scene
 
     overrides = list(task["overrides"])
     if not task["video"]:
@@ -109,7 +113,7 @@ def _simulate(task: dict, folder: Path) -> dict:
     scene = load_scene(task["scene"], overrides)
     threads = {"cpu_max_num_threads": task["threads"]} if task.get("threads") else {}
     runtime.init(task["arch"], scene.simulation.precision, quiet=True, **threads)
-    recorder = _Recorder(scene, task["front_at"], task["trajectory"])
+    recorder = _Recorder(scene, task["front_at"], task["trajectory"], frame_count(scene, None) - 1)
     report = run_scene(scene, folder, quiet=True, on_frame=recorder)
     metrics = {}
     for t in task["front_at"]:

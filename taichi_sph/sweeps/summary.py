@@ -13,6 +13,11 @@ from pathlib import Path
 from ..snapshots import atomic_write
 from .member import FINISHED
 
+PANELS_PER_ROW = 3
+"""Panels in a row of the summary plot of a one-parameter sweep."""
+LOG_AXIS_SPAN = 20.0
+"""A parameter whose largest value exceeds its smallest this many times is drawn on a log axis."""
+
 
 def rows(results: list[dict], keys: list[str], metric_names: list[str]) -> list[dict]:
     """Flat rows in member order: member, status, reason, each parameter, each metric."""
@@ -45,41 +50,49 @@ def _plain(value):
 
 
 def plot(folder: Path, table: list[dict], keys: list[str], metric_names: list[str]) -> Path:
-    """``summary.png``: a grid of metric (rows) against parameter (columns)."""
+    """``summary.png``: every metric against every parameter (one panel each; with one
+    parameter the panels wrap into rows of three). A parameter spanning more than a factor
+    of 20 is drawn on a logarithmic axis."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n_rows, n_cols = max(1, len(metric_names)), max(1, len(keys))
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(4.2 * n_cols, 3.0 * n_rows), squeeze=False)
-    for i, metric in enumerate(metric_names):
-        for j, key in enumerate(keys):
-            ax = axes[i][j]
-            good = [r for r in table if r["status"] == FINISHED and _finite(r[metric])]
-            bad = [r for r in table if r["status"] != FINISHED]
-            if good:
-                pairs = sorted((r[key], r[metric]) for r in good if _numeric(r[key]))
-                if pairs:
-                    ax.plot([p[0] for p in pairs], [p[1] for p in pairs], "o-", ms=4)
-            if bad and any(_numeric(r[key]) for r in bad):
-                low = ax.get_ylim()[0]
-                ax.plot(
-                    [r[key] for r in bad if _numeric(r[key])],
-                    [low] * sum(_numeric(r[key]) for r in bad),
-                    "x",
-                    color="crimson",
-                    label="failed",
-                )
-                ax.legend(fontsize=8)
-            ax.set_xlabel(key)
-            ax.set_ylabel(metric.replace("_", " "))
-            ax.grid(alpha=0.3)
+    panels = [(metric, key) for metric in metric_names for key in keys]
+    n_cols = min(PANELS_PER_ROW, len(panels)) if len(keys) == 1 else len(keys)
+    n_rows = max(1, math.ceil(len(panels) / max(1, n_cols)))
+    fig, axes = plt.subplots(
+        n_rows, max(1, n_cols), figsize=(4.2 * max(1, n_cols), 3.2 * n_rows), squeeze=False
+    )
+    for ax in axes.flat[len(panels) :]:
+        ax.axis("off")
+    for ax, (metric, key) in zip(axes.flat, panels, strict=False):
+        good = [r for r in table if r["status"] == FINISHED and _finite(r[metric])]
+        pairs = sorted((r[key], r[metric]) for r in good if _numeric(r[key]))
+        if pairs:
+            ax.plot([p[0] for p in pairs], [p[1] for p in pairs], "o-", ms=4)
+        bad = [r[key] for r in table if r["status"] != FINISHED and _numeric(r[key])]
+        if bad:
+            low = ax.get_ylim()[0]
+            ax.plot(bad, [low] * len(bad), "x", color="crimson", label="failed")
+            ax.legend(fontsize=8)
+        values = [r[key] for r in table if _numeric(r[key])]
+        if values and min(values) > 0 and max(values) / min(values) > LOG_AXIS_SPAN:
+            ax.set_xscale("log")
+        ax.set_xlabel(key)
+        ax.set_ylabel(f"{metric.replace('_', ' ')} ({_unit(metric)})")
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     path = folder / "summary.png"
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def _unit(metric: str) -> str:
+    if metric.startswith("front_at"):
+        return "m"
+    return {"final_kinetic_energy": "J/m", "particle_steps_per_second": "1/s"}.get(metric, "")
 
 
 def _numeric(value) -> bool:
