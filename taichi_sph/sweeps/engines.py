@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -35,8 +36,10 @@ def run_local(tasks: list[dict], workers: int, done: Callable, running: Callable
     """Run ``tasks`` on ``workers`` local processes."""
     if not tasks:
         return
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=1) as pool:
+    options = {"mp_context": multiprocessing.get_context("spawn")}
+    if sys.version_info >= (3, 11):  # one member per process (3.10 reuses processes)
+        options["max_tasks_per_child"] = 1
+    with ProcessPoolExecutor(workers, **options) as pool:
         futures = {pool.submit(run_member, task): task for task in tasks}
         pending = set(futures)
         while pending:
