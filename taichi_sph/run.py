@@ -242,8 +242,9 @@ def run_scene(
         bar.finish()
         done = report.status == COMPLETED
         report.video = sink.finish(done)
-        if done:
+        if done:  # nothing left to resume
             checkpoint_path.unlink(missing_ok=True)
+            report.checkpoint_frame = None
         report.preview = preview.save()
         report.snapshots = len(snapshots.taken)
         report.layering = final_layering(scene, system)

@@ -217,6 +217,8 @@ def test_resumed_run_ends_bit_for_bit_where_an_uninterrupted_one_does(small, tmp
     resumed = run_scene(load_scene(small, options), broken, quiet=True, resume=saved)
     assert resumed.status == "completed" and resumed.resumed_at == 7
     assert not (broken / "checkpoint.npz").exists()
+    manifest = json.loads((broken / "manifest.json").read_text())
+    assert manifest["checkpoint"] is None and manifest["resumed_at_frame"] == 7
     a = np.load(whole / "snapshots/state_00015.npz")
     b = np.load(broken / "snapshots/state_00015.npz")
     for key in a.files:
