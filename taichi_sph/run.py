@@ -1,39 +1,32 @@
-"""One run of a scene: step, render, encode, watch for blow-ups, and record what happened.
+"""One run of a scene: step, render, encode, take snapshots and checkpoints, watch for
+blow-ups, and record what happened.
 
-Beside the video ``<scene>.mp4`` the run writes ``config.json`` (the resolved scene) before the
-first step, and ``preview.png`` (a strip of six frames) and ``manifest.json`` (versions, arch,
-counts, timings, why it stopped) at the end,
-whatever ends it: completion, an unstable state, Ctrl-C or SIGTERM.
+Beside the video the run writes ``config.json`` (the resolved scene) before the first step, and
+``preview.png`` (a strip of six frames) and ``manifest.json`` (:mod:`taichi_sph.records`) at
+the end, whatever ends it: completion, an unstable state, Ctrl-C or SIGTERM (which stop the run
+between two steps and leave a checkpoint, :mod:`taichi_sph.checkpoint`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
-import json
-import math
-import platform
 import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import imageio
-import numpy as np
 import taichi as ti
 
 from . import __version__, checkpoint, runtime
 from .checkpoint import CHECKPOINT_NAME, Checkpoint, Progress
-from .colours import default_range
 from .config import SceneConfig
 from .config_io import scene_to_raw
-from .layering import Layering, layering
+from .layering import Layering
 from .progress import Progress as ProgressBar
-from .render import Renderer
-from .scenes import Stepping, build_system, choose_stepping
+from .records import final_layering, solute_budget, write_config, write_manifest
+from .scenes import Stepping, build_system, choose_stepping, frame_count, make_renderer
 from .sinks import open_sink
-from .snapshots import Snapshots, atomic_write, particle_fields, write_npz
-from .system import ParticleSystem
+from .snapshots import Snapshots, particle_fields, write_npz
 from .video import PreviewStrip
 
 COMPLETED, UNSTABLE, INTERRUPTED = "completed", "unstable", "interrupted"
@@ -62,48 +55,6 @@ class RunReport:
     resumed_at: int | None = None  # the frame a resumed run continued from
     layering: Layering | None = None  # with several liquids: how they layered at the end
     solute: dict | None = None  # with solutes: the solute budget (see solute_budget)
-
-
-def frame_count(scene: SceneConfig, frames: int | None) -> int:
-    """Frames in the video: ``frames`` if given, else one per ``1/fps`` up to the duration."""
-    if frames is not None:
-        return int(frames)
-    return int(round(scene.simulation.duration * scene.render.fps)) + 1
-
-
-def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
-    """The scene's renderer."""
-    r = scene.render
-    return Renderer(
-        width=r.width,
-        height=r.height,
-        lower=scene.domain.lower,
-        upper=scene.domain.upper,
-        palette=[g.rgb for g in system.groups],
-        disc_diameter=r.particle_scale * scene.simulation.particle_spacing,
-        speed_scale=r.speed_scale,
-        background=r.background,
-        wall_colour=r.wall_colour,
-        obstacles=system.obstacles,
-        colour_by=r.colour_by,
-        concentration_colour=r.concentration_colour,
-        concentration_scale=r.concentration_scale,
-        colour_map=r.colour_map,
-        colour_range=r.colour_range or scene_colour_range(scene),
-    )
-
-
-def scene_colour_range(scene: SceneConfig) -> tuple[float, float]:
-    """The default range of the field the scene is coloured by (:func:`default_range`)."""
-    liquids = [liq for liq in scene.liquids if not liq.solid]
-    return default_range(
-        scene.render.colour_by,
-        rho0=max(liq.reference_density for liq in liquids),
-        gravity=math.hypot(*scene.simulation.gravity),
-        depth=scene.domain.upper[1] - scene.domain.lower[1],
-        speed=scene.render.speed_scale,
-        concentration=scene.render.concentration_scale,
-    )
 
 
 def run_scene(
@@ -279,130 +230,8 @@ class _StopRequest:
             signal.signal(s, handler)
 
 
-def solute_budget(system: ParticleSystem, start: float) -> dict:
-    """Total solute (kg per unit depth) at the start and now, its relative change, and the
-    fraction of the solids' solute still solid."""
-    now = system.total_solute()
-    solid = system.solid_mask()
-    masses = system.particle_masses[system.group_ids()]
-    held = float(np.sum(masses[solid] * system.solid_fractions()[solid]))
-    initial_solid = float(np.sum(masses[solid]))
-    return {
-        "initial": start,
-        "final": now,
-        "relative_change": (now - start) / start if start else 0.0,
-        "solid_left": held / initial_solid if initial_solid else None,
-        "max_concentration": float(system.concentrations()[~solid].max()),
-    }
-
-
-def final_layering(scene: SceneConfig, system: ParticleSystem) -> Layering | None:
-    """:func:`~taichi_sph.layering.layering` of the liquids (solid groups left out) of a
-    system of several liquids, else None."""
-    liquids = [k for k, g in enumerate(system.groups) if not g.solid]
-    if len(liquids) < 2 or system.non_finite_count():
-        return None
-    groups = system.group_ids()
-    keep = np.isin(groups, liquids)
-    return layering(
-        system.positions()[keep],
-        groups[keep],
-        [g.name for g in system.groups],
-        [g.reference_density for g in system.groups],
-        scene.simulation.particle_spacing,
-    )
-
-
 def _lap(report: RunReport, phase: str, since: float) -> float:
     ti.sync()
     now = time.perf_counter()
     report.timings[phase] += now - since
     return now
-
-
-def write_config(
-    scene: SceneConfig, system: ParticleSystem, stepping: Stepping, path: Path
-) -> None:
-    """The resolved scene with the derived quantities (masses, step) as JSON."""
-    resolved = dataclasses.asdict(scene)
-    resolved["derived"] = {
-        "particles": system.n_particles,
-        "particle_masses": dict(
-            zip([g.name for g in system.groups], system.particle_masses.tolist(), strict=True)
-        ),
-        "dt": stepping.dt,
-        "steps_per_frame": stepping.steps_per_frame,
-        "stable_step": dataclasses.asdict(system.stable_step()),
-        "sound_speed": max(g.sound_speed for g in system.groups),
-    }
-    _write_json(path, resolved)
-
-
-def write_manifest(
-    report: RunReport,
-    scene: SceneConfig,
-    system: ParticleSystem,
-    stepping: Stepping,
-    started,
-    path: Path,
-) -> None:
-    """What ran, where, how fast, and why it stopped."""
-    rt = runtime.current()
-    n = system.n_particles
-    sim_time = report.timings["simulate"]
-    manifest = {
-        "scene": scene.name,
-        "status": report.status,
-        "reason": report.reason,
-        "video": report.video.name if report.video else None,
-        "format": scene.output.format,
-        "snapshots": report.snapshots,
-        "checkpoint": CHECKPOINT_NAME if report.checkpoint_frame is not None else None,
-        "checkpoint_frames": report.checkpoint_frame,
-        "resumed_at_frame": report.resumed_at,
-        "preview": report.preview.name if report.preview else None,
-        "frames": report.frames,
-        "fps": scene.render.fps,
-        "particles": n,
-        "steps": report.steps,
-        "dt": stepping.dt,
-        "simulated_time": report.simulated_time,
-        "wall_time": report.wall_time,
-        "timings": report.timings,
-        "particle_steps_per_second": n * report.steps / sim_time if sim_time > 0 else None,
-        "arch": rt.arch,
-        "requested_arch": rt.requested_arch,
-        "precision": rt.precision,
-        "seed": scene.simulation.seed,
-        "layering": report.layering.as_dict() if report.layering else None,
-        "solute": report.solute,
-        "started": started.isoformat(timespec="seconds"),
-        "versions": {
-            "taichi_sph": __version__,
-            "taichi": ".".join(str(p) for p in ti.__version__),
-            "numpy": np.__version__,
-            "imageio": imageio.__version__,
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-        },
-    }
-    _write_json(path, manifest)
-
-
-def _plain(obj):
-    """JSON-ready copy: paths as text, tuples as lists, non-finite floats as null."""
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def _write_json(path: Path, data: dict) -> None:
-    """Write ``data`` atomically (temporary file, then rename)."""
-    text = json.dumps(_plain(data), indent=2) + "\n"
-    atomic_write(path, lambda f: f.write(text.encode()))

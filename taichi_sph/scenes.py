@@ -1,4 +1,5 @@
-"""From a :class:`~taichi_sph.config.SceneConfig` to a ready :class:`ParticleSystem`."""
+"""From a :class:`~taichi_sph.config.SceneConfig` to a ready :class:`ParticleSystem`, its
+stepping, its number of frames and its renderer."""
 
 from __future__ import annotations
 
@@ -7,10 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .colours import default_range
 from .config import SceneConfig, ShapeConfig
 from .config_io import column_box, make_obstacle
 from .geometry import inside_polygon
 from .liquid import LiquidGroup
+from .render import Renderer
 from .system import ParticleSystem
 
 
@@ -142,3 +145,45 @@ def choose_stepping(scene: SceneConfig, system: ParticleSystem) -> Stepping:
         steps = max(1, math.ceil(frame / system.stable_step().dt - 1e-9))
         return Stepping(frame / steps, steps)
     return Stepping(float(dt), max(1, round(frame / float(dt))))
+
+
+def frame_count(scene: SceneConfig, frames: int | None) -> int:
+    """Frames in the video: ``frames`` if given, else one per ``1/fps`` up to the duration."""
+    if frames is not None:
+        return int(frames)
+    return int(round(scene.simulation.duration * scene.render.fps)) + 1
+
+
+def make_renderer(scene: SceneConfig, system: ParticleSystem) -> Renderer:
+    """The scene's renderer."""
+    r = scene.render
+    return Renderer(
+        width=r.width,
+        height=r.height,
+        lower=scene.domain.lower,
+        upper=scene.domain.upper,
+        palette=[g.rgb for g in system.groups],
+        disc_diameter=r.particle_scale * scene.simulation.particle_spacing,
+        speed_scale=r.speed_scale,
+        background=r.background,
+        wall_colour=r.wall_colour,
+        obstacles=system.obstacles,
+        colour_by=r.colour_by,
+        concentration_colour=r.concentration_colour,
+        concentration_scale=r.concentration_scale,
+        colour_map=r.colour_map,
+        colour_range=r.colour_range or scene_colour_range(scene),
+    )
+
+
+def scene_colour_range(scene: SceneConfig) -> tuple[float, float]:
+    """The default range of the field the scene is coloured by (:func:`default_range`)."""
+    liquids = [liq for liq in scene.liquids if not liq.solid]
+    return default_range(
+        scene.render.colour_by,
+        rho0=max(liq.reference_density for liq in liquids),
+        gravity=math.hypot(*scene.simulation.gravity),
+        depth=scene.domain.upper[1] - scene.domain.lower[1],
+        speed=scene.render.speed_scale,
+        concentration=scene.render.concentration_scale,
+    )

@@ -49,7 +49,7 @@ class Simulation:
         frames: int | None = None,
         arch: str = "cpu",
     ):
-        from .run import frame_count, make_renderer
+        from .scenes import frame_count, make_renderer
 
         self.scene = scene if isinstance(scene, SceneConfig) else load_scene(scene, overrides)
         if not runtime.is_running():

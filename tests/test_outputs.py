@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
@@ -336,3 +337,15 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_final_state(small, tmp_pa
     for key in a.files:
         assert np.array_equal(a[key], b[key]), key
     assert sum(1 for _ in imageio.get_reader(str(killed / "small.mp4"))) == 31
+
+
+def test_the_snapshot_plot_script_reads_a_runs_snapshots(small, tmp_path):
+    out = tmp_path / "data"
+    scene = load_scene(small, ["output.snapshot_every=5", 'output.format="none"'])
+    run_scene(scene, out, quiet=True)
+    figure = tmp_path / "plot.png"
+    plotter = Path(__file__).resolve().parents[1] / "scripts" / "plot_snapshots.py"
+    script = [sys.executable, str(plotter), str(out), str(figure)]
+    done = subprocess.run(script, capture_output=True, text=True, check=True)
+    assert "from 4 snapshots" in done.stdout
+    assert imageio.imread(str(figure)).shape[0] > 200

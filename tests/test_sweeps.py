@@ -193,9 +193,12 @@ def test_sweep_files_expand_and_reject_mistakes(tmp_path):
         ),
         ('[[parameters]]\nkey = "x.y"\nvalues = []\n', "non-empty list"),
         ('[[parameters]]\nkey = "nodot"\nvalues = [1]\n', "dotted config key"),
-        ('[[parameters]]\nkey = "x.y"\nvalues = [1]\n[metrics]\nspeed = true\n', "not a metric"),
+        (
+            '[[parameters]]\nkey = "x.y"\nvalues = [1]\n[metrics]\nfront_a = [1.0]\n',
+            "metrics.front_a: is not a known key; did you mean 'metrics.front_at'",
+        ),
         ("", r"at least one \[\[parameters\]\]"),
-        ('[[parameters]]\nkey = "x.y"\nvalues = [1]\nbogus = 1\n', "not a parameter key"),
+        ('[[parameters]]\nkey = "x.y"\nvalue = [1]\n', "did you mean 'parameters.0.values'"),
     ]:
         with pytest.raises(ConfigError, match=message):
             spec(text)

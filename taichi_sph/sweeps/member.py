@@ -104,7 +104,8 @@ def _reason(exc: Exception) -> str:
 def _simulate(task: dict, folder: Path) -> dict:
     from .. import runtime
     from ..config_io import load_scene
-    from ..run import COMPLETED, frame_count, run_scene
+    from ..run import COMPLETED, run_scene
+    from ..scenes import frame_count
 
     overrides = list(task["overrides"])
     if not task["video"]:
@@ -142,8 +143,8 @@ def _simulate(task: dict, folder: Path) -> dict:
 
 
 def _write_result(folder: Path, result: dict) -> None:
-    from ..run import _plain
+    from ..records import plain
     from ..snapshots import atomic_write
 
-    text = json.dumps(_plain(result), indent=2) + "\n"
+    text = json.dumps(plain(result), indent=2) + "\n"
     atomic_write(folder / RESULT, lambda f: f.write(text.encode()))

@@ -27,6 +27,7 @@ from ``seed``.
 
 from __future__ import annotations
 
+import difflib
 import itertools
 import math
 import sys
@@ -108,6 +109,18 @@ def _toml(value) -> str:
     return repr(value)
 
 
+def _unknown(label: str, prefix: str, given, known) -> None:
+    """Raise for the first key of ``given`` not in ``known``, suggesting the nearest one."""
+    for key in sorted(set(given) - set(known)):
+        close = difflib.get_close_matches(key, sorted(known), n=1)
+        raise ConfigError(
+            label,
+            prefix + key,
+            "is not a known key",
+            suggestion=prefix + close[0] if close else None,
+        )
+
+
 def _number(label: str, key: str, value, integer: bool = False):
     ok = isinstance(value, int) if integer else isinstance(value, int | float)
     if not ok or isinstance(value, bool) or not math.isfinite(value):
@@ -120,9 +133,7 @@ def _parameter(label: str, k: int, table, rng: np.random.Generator) -> Parameter
     where = f"parameters.{k}"
     if not isinstance(table, dict):
         raise ConfigError(label, where, "must be a table")
-    unknown = set(table) - {"key", *KINDS}
-    if unknown:
-        raise ConfigError(label, f"{where}.{sorted(unknown)[0]}", "is not a parameter key")
+    _unknown(label, f"{where}.", table, {"key", *KINDS})
     key = table.get("key")
     if not isinstance(key, str) or not key or "." not in key:
         raise ConfigError(label, f"{where}.key", "must be a dotted config key", key)
@@ -172,9 +183,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise ConfigError(label, "", f"cannot read the file: {exc.__class__.__name__}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(label, "", f"TOML syntax error: {exc}") from None
-    unknown = set(raw) - TOP_KEYS
-    if unknown:
-        raise ConfigError(label, sorted(unknown)[0], "is not a sweep key")
+    _unknown(label, "", raw, TOP_KEYS)
     scene = raw.get("scene")
     if not isinstance(scene, str) or not scene:
         raise ConfigError(label, "scene", "must name a built-in scene or a scene file", scene)
@@ -193,9 +202,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if len(set(keys)) != len(keys):
         raise ConfigError(label, "parameters", "each key may be varied once", keys)
     metrics = raw.get("metrics", {})
-    if not isinstance(metrics, dict) or set(metrics) - METRIC_KEYS:
-        bad = sorted(set(metrics) - METRIC_KEYS) if isinstance(metrics, dict) else []
-        raise ConfigError(label, f"metrics.{bad[0]}" if bad else "metrics", "is not a metric")
+    if not isinstance(metrics, dict):
+        raise ConfigError(label, "metrics", "must be a table")
+    _unknown(label, "metrics.", metrics, METRIC_KEYS)
     front_at = metrics.get("front_at", [])
     if not isinstance(front_at, list):
         raise ConfigError(label, "metrics.front_at", "must be a list of times (s)", front_at)
@@ -208,8 +217,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
         if not isinstance(flags[key], bool):
             raise ConfigError(label, f"metrics.{key}", "must be true or false", flags[key])
     output = raw.get("output", {})
-    if not isinstance(output, dict) or set(output) - OUTPUT_KEYS:
-        raise ConfigError(label, "output", "only output.video is known")
+    if not isinstance(output, dict):
+        raise ConfigError(label, "output", "must be a table")
+    _unknown(label, "output.", output, OUTPUT_KEYS)
     video = output.get("video", False)
     if not isinstance(video, bool):
         raise ConfigError(label, "output.video", "must be true or false", video)
