@@ -6,6 +6,28 @@ import pytest
 
 from taichi_sph import runtime
 
+TINY_SCENE = """\
+description = "tiny test scene"
+[domain]
+lower = [0.0, 0.0]
+upper = [1.0, 0.6]
+[simulation]
+particle_spacing = 0.05
+smoothing_length = 0.105
+[[liquids]]
+name = "water"
+bulk_modulus = 400.0
+viscosity = 30.0
+[[liquids.shapes]]
+kind = "box"
+lower = [0.0, 0.0]
+upper = [0.3, 0.5]
+[render]
+width = 160
+height = 96
+"""
+"""A 60-particle dam break in a 1 x 0.6 m tank, small frames: for tests of whole runs."""
+
 
 def start(precision: str = "f32") -> runtime.Runtime:
     """Make sure Taichi runs on the test arch at ``precision``, restarting it only if needed."""

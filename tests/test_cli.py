@@ -9,31 +9,12 @@ import textwrap
 
 import imageio.v2 as imageio
 import pytest
-from conftest import start
+from conftest import TINY_SCENE, start
 
 from taichi_sph import cli, runtime
 from taichi_sph.system import ParticleSystem
 
-TINY = """\
-description = "tiny test scene"
-[domain]
-lower = [0.0, 0.0]
-upper = [1.0, 0.6]
-[simulation]
-particle_spacing = 0.05
-smoothing_length = 0.105
-[[liquids]]
-name = "water"
-bulk_modulus = 400.0
-viscosity = 30.0
-[[liquids.shapes]]
-kind = "box"
-lower = [0.0, 0.0]
-upper = [0.3, 0.5]
-[render]
-width = 160
-height = 96
-"""
+TINY = TINY_SCENE
 
 
 def frames_in(path):

@@ -12,33 +12,14 @@ import time
 import h5py
 import numpy as np
 import pytest
+from conftest import TINY_SCENE
 
 from taichi_sph.errors import ConfigError
 from taichi_sph.sweeps import command
 from taichi_sph.sweeps.dataset import split_members
 from taichi_sph.sweeps.spec import load_sweep
 
-TINY = """\
-description = "tiny dam break for sweeps"
-[domain]
-lower = [0.0, 0.0]
-upper = [1.0, 0.6]
-[simulation]
-particle_spacing = 0.05
-smoothing_length = 0.105
-duration = 0.3
-[[liquids]]
-name = "water"
-bulk_modulus = 400.0
-viscosity = 30.0
-[[liquids.shapes]]
-kind = "box"
-lower = [0.0, 0.0]
-upper = [0.3, 0.5]
-[render]
-width = 160
-height = 96
-"""
+TINY = TINY_SCENE.replace("[[liquids]]", "duration = 0.3\n[[liquids]]", 1)
 
 TIMING = ("wall_time", "particle_steps_per_second")
 
