@@ -82,7 +82,9 @@ def layering(
     heights = {names[k]: float(x[g == k, 1].mean()) for k in present}
     by_density = sorted(present, key=lambda k: -densities[k])  # heaviest first
     pairs = list(itertools.pairwise(by_density))  # (heavier, lighter)
-    in_order = all(heights[names[a]] < heights[names[b]] for a, b in pairs)
+    in_order = all(  # liquids of one density may lie either way up
+        densities[a] == densities[b] or heights[names[a]] < heights[names[b]] for a, b in pairs
+    )
     interfaces = tuple(_interface(x, g, a, b, names, spacing) for a, b in pairs)
     return Layering(heights, in_order, interfaces)
 

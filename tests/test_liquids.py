@@ -140,6 +140,7 @@ def test_layering_of_sharp_swapped_and_mixed_layers():
     assert sharp.interfaces[0].median_band == 0.0 and sharp.interfaces[0].max_band == 0.0
     swapped = layering(x, lower_half, names[::-1], rho0[::-1], SPACING)
     assert not swapped.in_order
+    assert layering(x, lower_half, names, [700.0, 700.0], SPACING).in_order  # one density
     rng = np.random.default_rng(1)
     mixed = layering(x, rng.integers(0, 2, len(x)), names, rho0, SPACING)
     assert mixed.interfaces[0].median_band >= 5  # a long run of mixed cells about the cut
