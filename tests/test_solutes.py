@@ -251,3 +251,27 @@ def test_a_blob_of_brine_sinks_in_fresh_water(ti_f32):
         return system.positions()[blob, 1].mean()
 
     assert blob_height(0.26) < blob_height(0.0) - 0.01
+
+
+def test_brine_from_the_salt_pillar_sinks_and_spreads_along_the_floor(ti_f64):
+    """``salt_dissolve`` for 2 s against the same run with a passive solute (``beta = 0``):
+    the dissolved salt's centre of mass lies lower and spreads wider along the floor."""
+    from taichi_sph.config_io import load_scene
+    from taichi_sph.scenes import build_system, choose_stepping
+
+    def dissolved(beta):
+        scene = load_scene("salt_dissolve", [f"liquids.water.solutal_expansion={beta}"])
+        system = build_system(scene)
+        stepping = choose_stepping(scene, system)
+        for _ in range(60 * stepping.steps_per_frame):  # 2 s
+            system.step(stepping.dt)
+        liquid = ~system.solid_mask()
+        x, c = system.positions()[liquid], system.concentrations()[liquid]
+        floor = x[:, 1] < 0.05
+        spread = np.sqrt(np.sum(c[floor] * (x[floor, 0] - 0.4) ** 2) / np.sum(c[floor]))
+        return np.sum(c * x[:, 1]) / np.sum(c), spread, c.sum()
+
+    sinking, passive = dissolved(0.7), dissolved(0.0)
+    assert sinking[2] > 5 and passive[2] > 5  # plenty of salt has dissolved in both
+    assert sinking[0] < passive[0] - 0.004  # measured 0.0976 m against 0.1060 m
+    assert sinking[1] > passive[1] + 0.004  # measured 0.108 m against 0.098 m
