@@ -83,10 +83,20 @@ def run_scene(
     else:
         system.restore(resume.state)
         progress = resume.progress
-        stepping = Stepping(progress.dt, progress.steps_per_frame)
-        if frames is not None or scene_to_raw(scene) != resume.scene_raw:
-            progress.n_frames = max(progress.frame, frame_count(scene, frames))
         outputs = progress.outputs
+        stepping = Stepping(progress.dt, progress.steps_per_frame)
+        if frames is not None or scene_to_raw(scene) != resume.scene_raw:  # --force
+            progress.n_frames = max(progress.frame, frame_count(scene, frames))
+            changed = choose_stepping(scene, system)
+            if changed != stepping:  # a new time step from here on
+                outputs["time_origin"] = [
+                    progress.steps,
+                    _time_at(outputs, progress.steps, stepping.dt),
+                ]
+                outputs["steps_into_frame"] = 0  # the new frame interval starts afresh
+                stepping = changed
+                progress.dt, progress.steps_per_frame = stepping.dt, stepping.steps_per_frame
+            write_config(scene, system, stepping, out_dir / "config.json")
         report.steps = progress.steps
         report.frames = progress.frame
         report.resumed_at = progress.frame
@@ -149,7 +159,7 @@ def run_scene(
                         system.step(stepping.dt)
                         into_frame += 1
                         report.steps += 1
-                    report.simulated_time = report.steps * stepping.dt
+                    report.simulated_time = _time_at(outputs, report.steps, stepping.dt)
                     clock = _lap(report, "simulate", clock)
                     if stop.requested:
                         report.status, report.reason = INTERRUPTED, stop.reason
@@ -184,7 +194,7 @@ def run_scene(
                     save_checkpoint()
                     clock = _lap(report, "checkpoint", clock)
             else:
-                report.simulated_time = report.steps * stepping.dt
+                report.simulated_time = _time_at(outputs, report.steps, stepping.dt)
             if report.status == INTERRUPTED:
                 save_checkpoint()
     except KeyboardInterrupt:  # raised by code, not by a signal: the state may be mid-step
@@ -205,6 +215,13 @@ def run_scene(
         outputs["wall_time"] = report.wall_time
         write_manifest(report, scene, system, stepping, started, report.manifest)
     return report
+
+
+def _time_at(outputs: dict, steps: int, dt: float) -> float:
+    """Simulated time after ``steps`` steps: ``steps dt``, or, after a resume that changed the
+    time step at step ``s0`` and time ``t0``, ``t0 + (steps - s0) dt``."""
+    s0, t0 = outputs.get("time_origin", (0, 0.0))
+    return t0 + (steps - s0) * dt
 
 
 class _StopRequest:

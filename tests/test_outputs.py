@@ -349,3 +349,29 @@ def test_the_snapshot_plot_script_reads_a_runs_snapshots(small, tmp_path):
     done = subprocess.run(script, capture_output=True, text=True, check=True)
     assert "from 4 snapshots" in done.stdout
     assert imageio.imread(str(figure)).shape[0] > 200
+
+
+def test_a_forced_resume_with_a_smaller_time_step_goes_on_with_it(small, tmp_path):
+    out = tmp_path / "r"
+    options = ["output.checkpoint_every=2", 'output.format="none"']
+
+    def stop(k, system):
+        if k == 4:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    first = run_scene(load_scene(small, options), out, quiet=True, on_frame=stop)
+    old_dt = json.loads((out / "config.json").read_text())["derived"]["dt"]
+    saved = checkpoint.load(out / "checkpoint.npz")
+    raw = dict(saved.scene_raw)
+    raw["simulation"] = dict(raw["simulation"], dt=old_dt / 2)
+    with pytest.raises(ConfigError, match="simulation.dt"):
+        checkpoint.resumed_scene(saved, raw, force=False)
+    scene = checkpoint.resumed_scene(saved, raw, force=True)
+    report = run_scene(scene, out, quiet=True, resume=saved)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert report.status == "completed" and manifest["dt"] == pytest.approx(old_dt / 2)
+    assert json.loads((out / "config.json").read_text())["derived"]["dt"] == manifest["dt"]
+    frames_after = report.frames - first.frames
+    per_frame = first.steps // (first.frames - 1)  # frame 0 takes no step
+    assert report.steps == first.steps + 2 * frames_after * per_frame
+    assert report.simulated_time == pytest.approx(0.5, abs=1e-9)
