@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+import typing
 from pathlib import Path
 
 from . import __version__
+from .config import OutputConfig, RenderConfig
 from .runtime import ARCHES
 
 EXIT_OK, EXIT_UNSTABLE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -56,14 +58,14 @@ def _parser() -> argparse.ArgumentParser:
     video = p.add_mutually_exclusive_group()
     video.add_argument(
         "--format",
-        choices=["mp4", "gif", "png"],
+        choices=[f for f in _choices(OutputConfig, "format") if f != "none"],  # --no-video
         help="video format (output.format); png: a folder of frames",
     )
     video.add_argument("--no-video", action="store_true", help="write no video (data only)")
     p.add_argument("--resolution", metavar="WxH", help="video size in pixels, e.g. 640x360")
     p.add_argument(
         "--colour-by",
-        choices=["liquid", "concentration", "speed", "density", "pressure", "concentration_map"],
+        choices=_choices(RenderConfig, "colour_by"),
         help="what the particles' colour shows (render.colour_by)",
     )
     p.add_argument(
@@ -89,6 +91,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 ARCH_CHOICES = list(ARCHES)
+
+
+def _choices(config_class, key: str) -> list[str]:
+    """The values a ``Literal`` config field allows, for an option that sets it."""
+    return list(typing.get_args(typing.get_type_hints(config_class)[key]))
 
 
 def add_set_option(p: argparse.ArgumentParser, help_text: str) -> None:
@@ -127,14 +134,11 @@ def option_overrides(args) -> list[str]:
         overrides.append(f'output.format="{args.format}"')
     if args.no_video:
         overrides.append('output.format="none"')
-    for option, key in (
-        ("snapshot_every", "snapshot_every"),
-        ("checkpoint_every", "checkpoint_every"),
-    ):
-        value = getattr(args, option)
+    for key in ("snapshot_every", "checkpoint_every"):  # each option sets output.<its name>
+        value = getattr(args, key)
         if value is not None:
             if value < 0:
-                raise ValueError(f"--{option.replace('_', '-')} must be >= 0")
+                raise ValueError(f"--{key.replace('_', '-')} must be >= 0")
             overrides.append(f"output.{key}={value}")
     if args.resolution is not None:
         width, sep, height = args.resolution.lower().partition("x")

@@ -76,8 +76,8 @@ def run_scene(
     system = build_system(scene)
     if resume is None:
         stepping = choose_stepping(scene, system)
-        progress = Progress(0, 0, stepping.dt, stepping.steps_per_frame, 0)
-        progress.n_frames = frame_count(scene, frames)
+        n = frame_count(scene, frames)
+        progress = Progress(0, 0, stepping.dt, stepping.steps_per_frame, n)
         write_config(scene, system, stepping, out_dir / "config.json")
         outputs: dict = {"solute_start": system.total_solute() if system.solutes else None}
     else:

@@ -24,7 +24,7 @@ import numpy as np
 from . import runtime
 from .config import SceneConfig
 from .config_io import load_scene
-from .scenes import build_system, choose_stepping
+from .scenes import build_system, choose_stepping, frame_count, make_renderer
 from .snapshots import particle_fields
 
 
@@ -49,8 +49,6 @@ class Simulation:
         frames: int | None = None,
         arch: str = "cpu",
     ):
-        from .scenes import frame_count, make_renderer
-
         self.scene = scene if isinstance(scene, SceneConfig) else load_scene(scene, overrides)
         if not runtime.is_running():
             runtime.init(arch, self.scene.simulation.precision, quiet=True)
@@ -60,7 +58,6 @@ class Simulation:
         self.frame = 0
         self.steps = 0
         self.system.compute_density()
-        self._make_renderer = make_renderer
         self._renderer = None
 
     @property
@@ -81,7 +78,7 @@ class Simulation:
     def image(self) -> np.ndarray:
         """The current frame as the video would show it: (height, width, 3) uint8."""
         if self._renderer is None:
-            self._renderer = self._make_renderer(self.scene, self.system)
+            self._renderer = make_renderer(self.scene, self.system)
         return self._renderer.render(self.system.state, self.system.n_particles)
 
     def state(self) -> dict[str, np.ndarray]:

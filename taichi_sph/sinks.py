@@ -27,7 +27,6 @@ from .video import VideoWriter
 SEGMENT_DIR = ".video_segments"
 GIF_FRAME_DIR = ".gif_frames"
 PNG_DIR = "frames"
-FORMATS = ("mp4", "gif", "png", "none")
 
 
 class Mp4Sink:
@@ -184,5 +183,5 @@ SINKS = {"mp4": Mp4Sink, "gif": GifSink, "png": PngSink, "none": NoSink}
 
 
 def open_sink(kind: str, out_dir: Path, name: str, fps: float, quality: int, resume=None):
-    """The sink for ``kind`` (one of :data:`FORMATS`), continuing ``resume`` if given."""
+    """The sink for ``kind`` (a key of :data:`SINKS`), continuing ``resume`` if given."""
     return SINKS[kind](out_dir, name, fps, quality, resume=resume)

@@ -22,7 +22,7 @@ from ..errors import ConfigError
 from ..progress import Progress
 from ..runtime import ARCHES
 from . import dataset as datasets
-from .member import FAILED, FINISHED, RESULT, TRAJECTORY, read_result
+from .member import FAILED, FINISHED, RESULT, TRAJECTORY, read_result, write_result
 from .spec import SweepSpec, load_sweep
 from .summary import plot, rows, write_tables
 
@@ -154,7 +154,7 @@ def main(argv: list[str]) -> int:
             counts["failed"] += 1
             folder = member_folder(out, result["member"])
             if read_result(folder) is None:  # a worker that died wrote nothing
-                _write(folder, result)
+                write_result(folder, result)
         show()
 
     def running(n: int) -> None:
@@ -180,13 +180,6 @@ def main(argv: list[str]) -> int:
     bar.finish()
     wall = time.perf_counter() - start
     return _report(spec, out, args, wall, ran=len(tasks))
-
-
-def _write(folder: Path, result: dict) -> None:
-    from .member import _write_result
-
-    folder.mkdir(parents=True, exist_ok=True)
-    _write_result(folder, result)
 
 
 def _report(spec: SweepSpec, out: Path, args, wall: float, ran: int) -> int:

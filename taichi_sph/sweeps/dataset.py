@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..snapshots import atomic_write
+from ..records import write_json
 from .member import TRAJECTORY
 
 FORMATS = ("lagrangebench",)
@@ -98,6 +98,5 @@ def write_lagrangebench(out: Path, folders: dict[int, Path], seed: int, name: st
     for split in SPLITS:
         metadata[f"num_trajs_{split}"] = len(splits[split])
         metadata[f"sequence_length_{split}"] = lengths[split][0] if lengths[split] else 0
-    text = json.dumps(metadata, indent=2) + "\n"
-    atomic_write(target / "metadata.json", lambda f: f.write(text.encode()))
+    write_json(target / "metadata.json", metadata)
     return target

@@ -69,7 +69,7 @@ def run_ray(
                 num_cpus=workers,
                 include_dashboard=False,
                 log_to_driver=False,
-                runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(_paths())}},
+                runtime_env={"env_vars": {"PYTHONPATH": _python_path()}},
             )
         else:
             ray.init(address=address, log_to_driver=False)
@@ -91,7 +91,8 @@ def run_ray(
             ray.shutdown()
 
 
-def _paths() -> list[str]:
-    """This package's parent folder, so that Ray's workers import the same taichi_sph."""
+def _python_path() -> str:
+    """This package's parent folder before the caller's ``PYTHONPATH``, so that Ray's workers
+    import the same taichi_sph and still find what the caller's path holds."""
     here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    return [here]
+    return os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH", "")) if p)

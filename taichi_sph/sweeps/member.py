@@ -89,7 +89,7 @@ def run_member(task: dict) -> dict:
         result["reason"] = _reason(exc)
         (folder / "error.txt").write_text(traceback.format_exc())
     result["wall_time"] = time.perf_counter() - start
-    _write_result(folder, result)
+    write_result(folder, result)
     return result
 
 
@@ -128,13 +128,12 @@ def _simulate(task: dict, folder: Path) -> dict:
     if recorder.positions:
         from ..snapshots import atomic_write
 
-        manifest = json.loads(report.manifest.read_text())
+        derived = json.loads((folder / "config.json").read_text())["derived"]
         arrays = {
             "position": np.stack(recorder.positions),  # (frames, particles, 2)
             "particle_type": recorder.types,
-            "frame_interval": np.float64(1.0 / scene.render.fps),
-            "dt": np.float64(manifest["dt"]),
-            "steps_per_frame": np.int64(round(scene.render.fps**-1 / manifest["dt"])),
+            "dt": np.float64(derived["dt"]),
+            "steps_per_frame": np.int64(derived["steps_per_frame"]),
         }
         atomic_write(folder / TRAJECTORY, lambda f: np.savez(f, **arrays))
     if report.status != COMPLETED:  # what it measured before it stopped is not a result
@@ -142,9 +141,9 @@ def _simulate(task: dict, folder: Path) -> dict:
     return {"status": FINISHED, "reason": report.reason, "metrics": metrics}
 
 
-def _write_result(folder: Path, result: dict) -> None:
-    from ..records import plain
-    from ..snapshots import atomic_write
+def write_result(folder: Path, result: dict) -> None:
+    """``result.json`` of a member (atomically, non-finite numbers as null)."""
+    from ..records import write_json
 
-    text = json.dumps(plain(result), indent=2) + "\n"
-    atomic_write(folder / RESULT, lambda f: f.write(text.encode()))
+    folder.mkdir(parents=True, exist_ok=True)
+    write_json(folder / RESULT, result)

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from pathlib import Path
 
+from ..records import write_json
 from ..snapshots import atomic_write
 from .member import FINISHED
 
@@ -40,13 +40,8 @@ def write_tables(folder: Path, table: list[dict], info: dict) -> tuple[Path, Pat
         writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in table)
     csv_path, json_path = folder / "summary.csv", folder / "summary.json"
     atomic_write(csv_path, lambda f: f.write(buffer.getvalue().encode()))
-    text = json.dumps({**info, "members": table}, indent=2, default=_plain) + "\n"
-    atomic_write(json_path, lambda f: f.write(text.encode()))
+    write_json(json_path, {**info, "members": table})
     return csv_path, json_path
-
-
-def _plain(value):
-    return None if isinstance(value, float) and not math.isfinite(value) else str(value)
 
 
 def plot(folder: Path, table: list[dict], keys: list[str], metric_names: list[str]) -> Path:
