@@ -86,7 +86,10 @@ class _Size:
 
     def time_phases(self) -> None:
         s, dt = self.system, self.dt
-        # the steps just timed left the hash stale, so its rebuild is timed in full
+        # the steps just timed left the hash stale but counted (the full step counts each
+        # particle as it finishes moving); the counts are dropped so that the rebuild is
+        # timed in full, counting included
+        s.spatial_hash.discard_counts()
         for name, phase in (
             ("hash", s.rebuild_hash),
             ("density", s.compute_density),

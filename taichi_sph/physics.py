@@ -182,13 +182,19 @@ def density_loop(state: ti.template(), model: ti.template(), grid: ti.template()
 
 
 @ti.func
+def acceleration_one(state: ti.template(), model: ti.template(), grid: ti.template(), i):
+    """``a_i = (1 / rho_i) sum_j f_ij + g`` (densities, pressures and areas must be
+    current)."""
+    f = ti.Vector.zero(float, DIM)
+    for_each_neighbour(grid, state, model, i, force_term, f)
+    state.a[i] = f / state.rho[i] + model.gravity[None]
+
+
+@ti.func
 def acceleration_loop(state: ti.template(), model: ti.template(), grid: ti.template(), n):
-    """``a_i = (1 / rho_i) sum_j f_ij + g`` for the ``n`` live particles (densities,
-    pressures and areas must be current)."""
+    """:func:`acceleration_one` for the ``n`` live particles."""
     for i in range(n):
-        f = ti.Vector.zero(float, DIM)
-        for_each_neighbour(grid, state, model, i, force_term, f)
-        state.a[i] = f / state.rho[i] + model.gravity[None]
+        acceleration_one(state, model, grid, i)
 
 
 @ti.kernel

@@ -14,11 +14,15 @@ cells may share a bucket; the visitor then skips buckets already visited, and th
 counted twice. There is no per-cell capacity: a bucket holds any number of particles.
 
 Rebuild (every step, one kernel launch or part of one): count particles per bucket with
-atomics, exclusive prefix sum (which also clears the counts for the next rebuild: bucket ``b``
-ends where ``b + 1`` starts), scatter, sort each bucket by stable particle id (so results do
-not depend on thread timing), then reorder all particle data by bucket
-(:func:`taichi_sph.state.gather_slot`) for memory locality. Each of those is one parallel
-loop, and every loop ends in a wait for all threads, so the rebuild has as few as it can.
+atomics (:func:`count_one`; the time step does it for each particle as it finishes moving, so
+the next rebuild starts counted), an exclusive prefix sum in chunks (a scan within each chunk,
+then the chunks' offsets), scatter, then per bucket its final start, its particles sorted by
+stable id (so results do not depend on thread timing) and copied in bucket order into the
+state's buffers (:func:`taichi_sph.state.gather_slot`) for memory locality. The time step
+computes on the buffers and writes each particle's next state back
+(:func:`taichi_sph.stepper.fused_step`); a rebuild on its own adopts the buffers. Each parallel
+loop ends in a wait for all threads (50-100 us here), so the rebuild has as few as it can:
+three, and the count.
 """
 
 import math
@@ -42,11 +46,13 @@ def _next_pow2(n: int) -> int:
 class SpatialHash:
     """Bucketed cell list over the domain ``lower``-``upper`` (m) for up to ``capacity`` particles.
 
-    Fields: ``count[b]`` (particles per bucket while counting; zero between rebuilds),
+    Fields: ``count[b]`` (particles counted into bucket ``b``; zero after a rebuild),
     ``start[b]`` (the first sorted slot of bucket ``b``; ``start[table_size]`` is the number of
     particles, so bucket ``b`` is the slots ``start[b] .. start[b + 1] - 1``), ``chunk_sum``
-    (scan scratch), and per particle ``bucket``, ``rank`` (slot within its bucket) and ``order``
-    (the old index of the particle that goes to each sorted slot).
+    and ``chunk_offset`` (scan scratch), and per particle ``bucket``, ``rank`` (slot within its
+    bucket) and ``order`` (the old index of the particle that goes to each sorted slot).
+    ``counted`` (Python) says that the counts are those of the particles' current positions,
+    so that the next rebuild skips its counting loop.
     """
 
     def __init__(self, capacity: int, lower, upper, cell_size: float):
@@ -66,16 +72,19 @@ class SpatialHash:
         self.dense = padded_cells <= self.table_size
         self.chunk = _next_pow2(math.isqrt(self.table_size))
         self.n_chunks = self.table_size // self.chunk
+        self.serial_offsets = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
+        self.counted = False
         self.count = ti.field(ti.i32)
         self.start = ti.field(ti.i32)
         self.chunk_sum = ti.field(ti.i32)
+        self.chunk_offset = ti.field(ti.i32)
         self.bucket = ti.field(ti.i32)
         self.rank = ti.field(ti.i32)
         self.order = ti.field(ti.i32)
         builder = ti.FieldsBuilder()
         builder.dense(ti.i, self.table_size).place(self.count)
         builder.dense(ti.i, self.table_size + 1).place(self.start)
-        builder.dense(ti.i, self.n_chunks).place(self.chunk_sum)
+        builder.dense(ti.i, self.n_chunks).place(self.chunk_sum, self.chunk_offset)
         builder.dense(ti.i, self.capacity).place(self.bucket, self.rank, self.order)
         self._tree = builder.finalize()
 
@@ -85,7 +94,7 @@ class SpatialHash:
 
     def bytes_per_particle(self) -> float:
         """Hash memory in bytes per particle of capacity."""
-        total = 4 * (2 * self.table_size + 1 + self.n_chunks + 3 * self.capacity)
+        total = 4 * (2 * self.table_size + 1 + 2 * self.n_chunks + 3 * self.capacity)
         return total / max(1, self.capacity)
 
     @ti.func
@@ -99,21 +108,42 @@ class SpatialHash:
         """Bucket of the cell with integer coordinates ``c`` (any cell, even outside)."""
         return ((c[0] + PAD) + (c[1] + PAD) * (self.nx + 2 * PAD)) & self.mask
 
+    def count_particles(self, state: ParticleState, n: int) -> None:
+        """Count the ``n`` live particles into their buckets, unless they are counted."""
+        if n > 0 and not self.counted:
+            _count(self, state, n)
+        self.counted = True
+
+    def discard_counts(self) -> None:
+        """Forget counts that the particles' positions no longer match (they moved)."""
+        if self.counted:
+            _clear_counts(self)
+        self.counted = False
+
     def rebuild(self, state: ParticleState, n: int) -> None:
         """Sort the ``n`` live particles of ``state`` by bucket and reorder their data."""
+        self.count_particles(state, n)
         if n > 0:
             _rebuild(self, state, n)
+        self.counted = False
+
+
+@ti.func
+def sort_into_buffers(grid: ti.template(), state: ti.template(), n, derived: ti.template()):
+    """Sort the ``n`` particles, already counted (:func:`count_one`), into the buffers: scan,
+    scatter, then sort each bucket by id and gather its particles into the ``*_buf`` fields
+    (their density and acceleration too when ``derived``). Leaves the counts at zero."""
+    _scan_within_chunks(grid)
+    _chunk_offsets(grid, n)
+    _scatter(grid, n)
+    _sort_and_gather(grid, state, derived)
 
 
 @ti.func
 def rebuild_hash(grid: ti.template(), state: ti.template(), n):
-    """The rebuild as a sequence of parallel loops, for kernels to include (one launch):
-    count per bucket, exclusive prefix sum, scatter, sort each bucket by id and gather its
-    particles into the buffers, adopt the buffers."""
-    _count_particles(grid, state, n)
-    _exclusive_scan(grid)
-    _scatter(grid, n)
-    _sort_and_gather(grid, state)
+    """The rebuild of counted particles as parallel loops, for kernels to include: sort them
+    into the buffers with their density and acceleration, then adopt the buffers."""
+    sort_into_buffers(grid, state, n, True)
     adopt_buffers(state, n)
 
 
@@ -122,53 +152,87 @@ def _rebuild(grid: ti.template(), state: ti.template(), n: ti.i32):
     rebuild_hash(grid, state, n)
 
 
-@ti.func
-def _count_particles(grid: ti.template(), state: ti.template(), n):
+@ti.kernel
+def _count(grid: ti.template(), state: ti.template(), n: ti.i32):
     for i in range(n):
-        b = grid.bucket_of(grid.cell_of(state.x[i]))
-        grid.bucket[i] = b
-        grid.rank[i] = ti.atomic_add(grid.count[b], 1)
+        count_one(grid, state, i)
+
+
+@ti.kernel
+def _clear_counts(grid: ti.template()):
+    for b in range(grid.table_size):
+        grid.count[b] = 0
 
 
 @ti.func
-def _exclusive_scan(grid: ti.template()):
-    """``start[b] = sum(count[:b])`` in two parallel loops: a scan within each chunk of
-    buckets, then each chunk sums the totals of the chunks before it (about the square root of
-    the table's size of them, so all chunks together read about half the table's size of
-    sums, no more than the first loop) and adds that offset to its buckets, clearing their
-    counts for the next rebuild. (A serial scan of the chunk sums would be one more loop, run
-    by one thread: a few microseconds here, but a long chain of dependent memory reads on a
-    GPU.)"""
+def count_one(grid: ti.template(), state: ti.template(), i):
+    """Count particle ``i`` into the bucket of ``state.x[i]``: its bucket, and its rank among
+    the particles counted there so far."""
+    b = grid.bucket_of(grid.cell_of(state.x[i]))
+    grid.bucket[i] = b
+    grid.rank[i] = ti.atomic_add(grid.count[b], 1)
+
+
+@ti.func
+def _scan_within_chunks(grid: ti.template()):
+    """``start[k]`` = the counts before ``k`` within its chunk; ``chunk_sum`` each chunk's
+    total."""
     for c in range(grid.n_chunks):
         running = 0
         for k in range(c * grid.chunk, (c + 1) * grid.chunk):
             grid.start[k] = running
             running += grid.count[k]
         grid.chunk_sum[c] = running
-    for c in range(grid.n_chunks):
-        offset = 0
-        for earlier in range(c):
-            offset += grid.chunk_sum[earlier]
-        for k in range(c * grid.chunk, (c + 1) * grid.chunk):
-            grid.start[k] += offset
-            grid.count[k] = 0
-        if c == grid.n_chunks - 1:
-            grid.start[grid.table_size] = offset + grid.chunk_sum[c]  # = n
+
+
+@ti.func
+def _chunk_offsets(grid: ti.template(), n):
+    """``chunk_offset[c]`` = the particles in the chunks before ``c`` (an exclusive scan of
+    ``chunk_sum``). On the CPU one serial loop (about the square root of the table's size of
+    additions, and a serial loop runs on the launching thread, with none of the 50-100 us
+    hand-over to the worker threads that each parallel loop costs); on a GPU each chunk adds
+    up the sums before it (half the table's size of reads in all, in parallel, rather than one
+    thread's chain of dependent memory reads)."""
+    if ti.static(grid.serial_offsets):
+        ti.loop_config(serialize=True)
+        for c in range(grid.n_chunks):
+            if c == 0:
+                grid.chunk_offset[0] = 0
+            else:
+                grid.chunk_offset[c] = grid.chunk_offset[c - 1] + grid.chunk_sum[c - 1]
+    else:
+        for c in range(grid.n_chunks):
+            offset = 0
+            for earlier in range(c):
+                offset += grid.chunk_sum[earlier]
+            grid.chunk_offset[c] = offset
+    grid.start[grid.table_size] = n
+
+
+@ti.func
+def _first_slot(grid: ti.template(), b):
+    """The first sorted slot of bucket ``b`` between the scan and :func:`_sort_and_gather`."""
+    return grid.start[b] + grid.chunk_offset[b // grid.chunk]
 
 
 @ti.func
 def _scatter(grid: ti.template(), n):
     for i in range(n):
-        grid.order[grid.start[grid.bucket[i]] + grid.rank[i]] = i
+        b = grid.bucket[i]
+        grid.order[_first_slot(grid, b) + grid.rank[i]] = i
 
 
 @ti.func
-def _sort_and_gather(grid: ti.template(), state: ti.template()):
-    """Insertion-sort each bucket's slots by stable id (buckets hold a handful of particles),
-    then copy its particles into their new slots of the buffers."""
+def _sort_and_gather(grid: ti.template(), state: ti.template(), derived: ti.template()):
+    """For each bucket: its final ``start``, its count cleared for the next rebuild, its
+    slots insertion-sorted by stable id (buckets hold a handful of particles), and its
+    particles copied into their new slots of the buffers. Each bucket touches only its own
+    entries, so the loop needs no second pass."""
     for b in range(grid.table_size):
-        first = grid.start[b]
-        end = grid.start[b + 1]
+        first = _first_slot(grid, b)
+        end = first + grid.count[b]
+        grid.start[b] = first
+        grid.count[b] = 0
         for k in range(first + 1, end):
             moving = grid.order[k]
             key = state.pid[moving]
@@ -178,7 +242,7 @@ def _sort_and_gather(grid: ti.template(), state: ti.template()):
                 m -= 1
             grid.order[m] = moving
         for k in range(first, end):
-            gather_slot(state, k, grid.order[k])
+            gather_slot(state, k, grid.order[k], derived)
 
 
 @ti.func
@@ -329,4 +393,11 @@ def for_each_neighbour(
         for_each_ghost(grid, state, model, i, task, acc)
 
 
-__all__ = ["SpatialHash", "for_each_ghost", "for_each_neighbour", "rebuild_hash"]
+__all__ = [
+    "SpatialHash",
+    "count_one",
+    "for_each_ghost",
+    "for_each_neighbour",
+    "rebuild_hash",
+    "sort_into_buffers",
+]

@@ -90,6 +90,7 @@ class ParticleState:
             # fields of many particles, and interleaving them all wastes cache lines
             builder.dense(ti.i, self.capacity).place(per_particle)
         self._tree = builder.finalize()
+        self.sorted = SortedView(self)
 
     def destroy(self) -> None:
         """Free the fields' memory; the state must not be used afterwards."""
@@ -103,15 +104,38 @@ class ParticleState:
         return 2 * reordered + 2 * real + 4 + solutes  # with buffers, p vol, scratch_i32
 
 
+REORDERED = ("x", "v", "group", "pid", "conc", "phi", "mass")
+"""The per-particle fields that the spatial hash reorders, with their ``*_buf`` twins (the
+last three are used only with solutes): :func:`gather_slot` and :func:`carry_slot` copy them."""
+
+
+@ti.data_oriented
+class SortedView:
+    """The state as the time step computes on it: the reordered fields are the ``*_buf``
+    twins, into which the spatial hash has just copied the particles in bucket order
+    (:func:`taichi_sph.spatial_hash.sort_into_buffers`); everything else (``a``, ``rho``,
+    ``p``, ``vol``, ``rate``, ``flux_scale``, ...) is the state's own field. Kernels take it
+    wherever they take a :class:`ParticleState`."""
+
+    def __init__(self, state: ParticleState):
+        self.__dict__.update(
+            {k: v for k, v in vars(state).items() if not k.startswith("_") and k != "sorted"}
+        )
+        for name in REORDERED:
+            setattr(self, name, getattr(state, name + "_buf"))
+
+
 @ti.func
-def gather_slot(state: ti.template(), k, old):
-    """First half of a reordering: copy entry ``old`` into slot ``k`` of the buffers."""
+def gather_slot(state: ti.template(), k, old, derived: ti.template()):
+    """Copy entry ``old`` into slot ``k`` of the buffers (``a`` and ``rho`` too when
+    ``derived``: a rebuild on its own keeps them matching the positions)."""
     state.x_buf[k] = state.x[old]
     state.v_buf[k] = state.v[old]
-    state.a_buf[k] = state.a[old]
-    state.rho_buf[k] = state.rho[old]
     state.group_buf[k] = state.group[old]
     state.pid_buf[k] = state.pid[old]
+    if ti.static(derived):
+        state.a_buf[k] = state.a[old]
+        state.rho_buf[k] = state.rho[old]
     if ti.static(state.solutes):
         state.conc_buf[k] = state.conc[old]
         state.phi_buf[k] = state.phi[old]
@@ -119,19 +143,27 @@ def gather_slot(state: ti.template(), k, old):
 
 
 @ti.func
+def carry_slot(state: ti.template(), k):
+    """Slot ``k`` of the buffers back into the state's own fields (the :data:`REORDERED`
+    ones)."""
+    state.x[k] = state.x_buf[k]
+    state.v[k] = state.v_buf[k]
+    state.group[k] = state.group_buf[k]
+    state.pid[k] = state.pid_buf[k]
+    if ti.static(state.solutes):
+        state.conc[k] = state.conc_buf[k]
+        state.phi[k] = state.phi_buf[k]
+        state.mass[k] = state.mass_buf[k]
+
+
+@ti.func
 def adopt_buffers(state: ti.template(), n):
-    """Second half of a reordering: the buffers' first ``n`` entries become the live ones."""
+    """After a rebuild on its own: the buffers' first ``n`` entries (with ``a`` and ``rho``)
+    become the live ones."""
     for k in range(n):
-        state.x[k] = state.x_buf[k]
-        state.v[k] = state.v_buf[k]
+        carry_slot(state, k)
         state.a[k] = state.a_buf[k]
         state.rho[k] = state.rho_buf[k]
-        state.group[k] = state.group_buf[k]
-        state.pid[k] = state.pid_buf[k]
-        if ti.static(state.solutes):
-            state.conc[k] = state.conc_buf[k]
-            state.phi[k] = state.phi_buf[k]
-            state.mass[k] = state.mass_buf[k]
 
 
 @ti.data_oriented

@@ -322,7 +322,7 @@ class ParticleSystem(StateReadout):
         self._ensure_ready()
         if self._n:
             symplectic_euler(self._state, self._model, self._hash, self._n, float(dt))
-        self._hash_current = False
+        self._moved()
 
     def wall_collision(self, dt: float) -> None:
         """Phase 4: collision with the obstacles (:mod:`taichi_sph.obstacles`), then damped
@@ -338,14 +338,22 @@ class ParticleSystem(StateReadout):
                 self.wall_restitution,
                 float(dt),
             )
+        self._moved()
+
+    def _moved(self) -> None:
+        """The particles moved other than by :meth:`step`: the hash and its counts are stale."""
         self._hash_current = False
+        if self._hash is not None:
+            self._hash.discard_counts()
 
     def step(self, dt: float) -> None:
         """One time step of ``dt`` seconds: the four phases in the method's order, in one
         kernel launch (:func:`~taichi_sph.stepper.fused_step`; the same results as calling
-        the four phase methods in turn)."""
+        the four phase methods in turn). The step counts the particles into the hash at their
+        new positions, so the next one has one loop less (counted here if they are not)."""
         self._ensure_ready()
         if self._n:
+            self._hash.count_particles(self._state, self._n)
             fused_step(
                 self._state,
                 self._model,
@@ -355,6 +363,7 @@ class ParticleSystem(StateReadout):
                 float(dt),
                 self.wall_restitution,
             )
+            self._hash.counted = True
         self._hash_current = False
 
     def restorable(self) -> dict[str, np.ndarray]:
@@ -401,4 +410,4 @@ class ParticleSystem(StateReadout):
             phi = np.pad(np.where(solid, c, 1.0), pad[0], constant_values=1.0).astype(real)
             self._state.phi.from_numpy(phi)
             refresh_masses(self._state, self._model, self._n)
-        self._hash_current = False
+        self._moved()

@@ -137,24 +137,63 @@ def test_runs_are_reproducible_bit_for_bit(ti_f32):
     np.testing.assert_array_equal(results[0], results[1])
 
 
-@pytest.mark.parametrize("wall_model", ["reflect", "mirror"])
-def test_fused_step_equals_the_four_phases_bit_for_bit(precision, wall_model):
-    """``step`` runs the phases as one kernel; calling them one by one must give the same
-    particles exactly, hash rebuild included."""
+def phased_step(system, dt):
+    """The method's four phases, each its own kernel."""
+    system.compute_density()
+    system.compute_acceleration()
+    system.symplectic_euler(dt)
+    system.wall_collision(dt)
+
+
+def fused_with_readers(system, dt, k):
+    """The fused step, with readers that rebuild the hash between steps now and then (they
+    take over the counts the step left) and a step of phases now and then (which moves the
+    particles, so the next fused step must count them afresh)."""
+    if k % 11 == 5:
+        phased_step(system, dt)
+    else:
+        system.step(dt)
+    if k % 7 == 3:
+        system.neighbour_counts()
+
+
+@pytest.mark.parametrize(
+    ("scene", "overrides"),
+    [
+        ("dam_break", ['simulation.wall_model="reflect"']),
+        ("dam_break", ['simulation.wall_model="mirror"']),
+        ("salt_dissolve", ["simulation.particle_spacing=0.02", "simulation.smoothing_length=0.042"]),
+        ("platforms", ["simulation.particle_spacing=0.02", "simulation.smoothing_length=0.042"]),
+        ("two_liquids", []),
+    ],
+)
+def test_fused_step_equals_the_four_phases_bit_for_bit(precision, scene, overrides):
+    """``step`` runs the phases as one kernel (the hash sorts into buffers, each particle
+    finishes its step in the loop of its acceleration and is counted for the next sort);
+    calling them one by one must give the same particles exactly, hash rebuild included,
+    with solutes, obstacles and several liquids too, and whatever readers run in between."""
     results = []
-    for fused in (True, False):
-        _, system, stepping = small_dam_break([f'simulation.wall_model="{wall_model}"'])
-        for _ in range(60):
-            if fused:
+    for mode in ("fused", "phased", "mixed"):
+        if scene == "dam_break":
+            _, system, stepping = small_dam_break(overrides)
+        else:
+            config = load_scene(scene, overrides)
+            system = build_system(config)
+            stepping = choose_stepping(config, system)
+        for k in range(60):
+            if mode == "fused":
                 system.step(stepping.dt)
+            elif mode == "phased":
+                phased_step(system, stepping.dt)
             else:
-                system.compute_density()
-                system.compute_acceleration()
-                system.symplectic_euler(stepping.dt)
-                system.wall_collision(stepping.dt)
-        results.append((system.positions(), system.velocities(), system.densities()))
-    for fused, phased in zip(*results, strict=True):
+                fused_with_readers(system, stepping.dt, k)
+        state = [system.positions(), system.velocities(), system.densities()]
+        if system.solutes:
+            state.append(system.concentrations())
+        results.append(state)
+    for fused, phased, mixed in zip(*results, strict=True):
         np.testing.assert_array_equal(fused, phased)
+        np.testing.assert_array_equal(mixed, phased)
 
 
 def test_auto_step_respects_the_stable_limit(ti_f32):

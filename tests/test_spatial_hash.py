@@ -126,3 +126,26 @@ def test_neighbouring_cells_sharing_a_bucket_are_visited_once(ti_f32):
     assert grid.nx + 4 == grid.table_size and not grid.dense
     found = hash_neighbours(system)
     assert found == neighbour_sets(system.positions().astype(np.float64), 0.1)
+
+
+@pytest.mark.parametrize("domain", [((0.0, 0.0), (1.0, 1.0)), ((0.0, 0.0), (100.0, 100.0))])
+def test_a_step_counts_the_particles_where_they_end_up(ti_f32, domain):
+    """A time step counts each particle into the hash at its new position, and the next
+    rebuild starts from those counts: the neighbours found then are still every pair within
+    ``h``, in dense and shared buckets alike, and a rebuild clears the counts it used."""
+    rng = np.random.default_rng(6)
+    start = rng.uniform(0.2, 0.8, (800, 2))
+    system = make(start, 0.05, domain=domain)
+    for _ in range(50):
+        system.step(2e-3)  # the particles fall: most of them change cells
+    moved = np.linalg.norm(system.positions() - start, axis=1)
+    assert np.median(moved) > 0.05
+    grid = system.spatial_hash
+    assert grid.counted
+    assert grid.count.to_numpy().sum() == system.n_particles
+    found = hash_neighbours(system)
+    assert not grid.counted
+    assert not grid.count.to_numpy().any()
+    expected = neighbour_sets(system.positions().astype(np.float64), 0.05)
+    assert found == expected
+    assert sum(len(s) for s in found) > 4 * system.n_particles  # not a trivial comparison
