@@ -47,6 +47,13 @@ def _arch_name(arch: object) -> str:
     return "cpu" if name in ("x64", "arm64") else name
 
 
+OFFLINE_CACHE_BYTES = 512 * 1024**2
+"""Size of Taichi's offline kernel cache before it drops the least recently used kernels.
+Taichi's default (100 MB) holds fewer kernels than the scenes, precisions and phases of this
+project compile (about 95 MB after the test suite), so at that size a run recompiled kernels
+that an earlier one had cached: 7 s instead of 1 s for the first step of phases of
+``salt_dissolve``."""
+
 PROBE_TIMEOUT_S = 120
 """Longest wait for the subprocess that checks whether a GPU backend starts."""
 
@@ -92,6 +99,7 @@ def init(arch: str = "cpu", precision: str = "f32", *, quiet: bool = False, **ti
         raise RuntimeSetupError(f"unknown precision {precision!r}; choose f32 or f64")
     ti_kwargs.setdefault("log_level", ti.WARN)
     ti_kwargs.setdefault("offline_cache", True)
+    ti_kwargs.setdefault("offline_cache_max_size_of_files", OFFLINE_CACHE_BYTES)
     target = "cpu"
     if arch != "cpu":
         found = probe_gpu(arch)

@@ -33,9 +33,20 @@ from .state import DIM, ParticleState, adopt_buffers, gather_slot
 
 MIN_TABLE_SIZE = 16
 """Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
+SERIAL_SCAN_BUCKETS = 2**18
+"""Largest table that the CPU scans in one serial loop (see :func:`_exclusive_scan`): at
+65,536 buckets (40,000 particles) the serial loop takes 0.07 ms against 0.13 ms for the
+parallel scan, at 1,048,576 (640,000) 1.2 ms against 0.7 ms."""
 PAD = 2
 """Cells of padding round the domain: a query point may lie up to one cell outside (a wall
 image), and its 3 x 3 stencil one more."""
+
+
+def scan_strategy(table_size: int) -> tuple[bool, bool]:
+    """How :func:`_exclusive_scan` scans a table of ``table_size`` buckets on the running
+    arch: (the whole scan in one serial loop, the chunks' offsets in one serial loop)."""
+    on_cpu = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
+    return on_cpu and table_size <= SERIAL_SCAN_BUCKETS, on_cpu
 
 
 def _next_pow2(n: int) -> int:
@@ -72,7 +83,7 @@ class SpatialHash:
         self.dense = padded_cells <= self.table_size
         self.chunk = _next_pow2(math.isqrt(self.table_size))
         self.n_chunks = self.table_size // self.chunk
-        self.serial_offsets = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
+        self.serial_scan, self.serial_offsets = scan_strategy(self.table_size)
         self.counted = False
         self.count = ti.field(ti.i32)
         self.start = ti.field(ti.i32)
@@ -133,8 +144,7 @@ def sort_into_buffers(grid: ti.template(), state: ti.template(), n, derived: ti.
     """Sort the ``n`` particles, already counted (:func:`count_one`), into the buffers: scan,
     scatter, then sort each bucket by id and gather its particles into the ``*_buf`` fields
     (their density and acceleration too when ``derived``). Leaves the counts at zero."""
-    _scan_within_chunks(grid)
-    _chunk_offsets(grid, n)
+    _exclusive_scan(grid, n)
     _scatter(grid, n)
     _sort_and_gather(grid, state, derived)
 
@@ -174,45 +184,52 @@ def count_one(grid: ti.template(), state: ti.template(), i):
 
 
 @ti.func
-def _scan_within_chunks(grid: ti.template()):
-    """``start[k]`` = the counts before ``k`` within its chunk; ``chunk_sum`` each chunk's
-    total."""
-    for c in range(grid.n_chunks):
+def _exclusive_scan(grid: ti.template(), n):
+    """``start[b]`` = the particles counted into the buckets before ``b`` (final only through
+    :func:`_first_slot`), in as few parallel loops as the table's size makes worthwhile.
+
+    A serial loop runs on the launching thread, with none of the 50-100 us hand-over to the
+    worker threads (and wake-up of an idle core) that each parallel loop costs on the CPU, but
+    at about 1 ns a bucket. So on the CPU a table of up to ``SERIAL_SCAN_BUCKETS`` is scanned
+    in one serial loop; a larger one by a parallel scan within each chunk of buckets, then one
+    serial loop over the chunks' totals (about the square root of the table's size of them)
+    for their offsets, kept in ``chunk_offset``. On a GPU each chunk adds up the totals of the
+    chunks before it in parallel (half the table's size of reads in all), rather than one
+    thread's chain of dependent memory reads."""
+    if ti.static(grid.serial_scan):
         running = 0
-        for k in range(c * grid.chunk, (c + 1) * grid.chunk):
+        ti.loop_config(serialize=True)
+        for k in range(grid.table_size):
             grid.start[k] = running
             running += grid.count[k]
-        grid.chunk_sum[c] = running
-
-
-@ti.func
-def _chunk_offsets(grid: ti.template(), n):
-    """``chunk_offset[c]`` = the particles in the chunks before ``c`` (an exclusive scan of
-    ``chunk_sum``). On the CPU one serial loop (about the square root of the table's size of
-    additions, and a serial loop runs on the launching thread, with none of the 50-100 us
-    hand-over to the worker threads that each parallel loop costs); on a GPU each chunk adds
-    up the sums before it (half the table's size of reads in all, in parallel, rather than one
-    thread's chain of dependent memory reads)."""
-    if ti.static(grid.serial_offsets):
-        ti.loop_config(serialize=True)
-        for c in range(grid.n_chunks):
-            if c == 0:
-                grid.chunk_offset[0] = 0
-            else:
-                grid.chunk_offset[c] = grid.chunk_offset[c - 1] + grid.chunk_sum[c - 1]
     else:
         for c in range(grid.n_chunks):
-            offset = 0
-            for earlier in range(c):
-                offset += grid.chunk_sum[earlier]
-            grid.chunk_offset[c] = offset
+            running = 0
+            for k in range(c * grid.chunk, (c + 1) * grid.chunk):
+                grid.start[k] = running
+                running += grid.count[k]
+            grid.chunk_sum[c] = running
+        if ti.static(grid.serial_offsets):
+            grid.chunk_offset[0] = 0
+            ti.loop_config(serialize=True)
+            for c in range(1, grid.n_chunks):
+                grid.chunk_offset[c] = grid.chunk_offset[c - 1] + grid.chunk_sum[c - 1]
+        else:
+            for c in range(grid.n_chunks):
+                offset = 0
+                for earlier in range(c):
+                    offset += grid.chunk_sum[earlier]
+                grid.chunk_offset[c] = offset
     grid.start[grid.table_size] = n
 
 
 @ti.func
 def _first_slot(grid: ti.template(), b):
     """The first sorted slot of bucket ``b`` between the scan and :func:`_sort_and_gather`."""
-    return grid.start[b] + grid.chunk_offset[b // grid.chunk]
+    first = grid.start[b]
+    if ti.static(not grid.serial_scan):
+        first += grid.chunk_offset[b // grid.chunk]
+    return first
 
 
 @ti.func

@@ -137,6 +137,10 @@ def test_runs_are_reproducible_bit_for_bit(ti_f32):
     np.testing.assert_array_equal(results[0], results[1])
 
 
+COARSE = ["simulation.particle_spacing=0.02", "simulation.smoothing_length=0.042"]
+"""Twice the spacing of the small scenes (salt_dissolve, platforms, two_liquids)."""
+
+
 def phased_step(system, dt):
     """The method's four phases, each its own kernel."""
     system.compute_density()
@@ -162,9 +166,9 @@ def fused_with_readers(system, dt, k):
     [
         ("dam_break", ['simulation.wall_model="reflect"']),
         ("dam_break", ['simulation.wall_model="mirror"']),
-        ("salt_dissolve", ["simulation.particle_spacing=0.02", "simulation.smoothing_length=0.042"]),
-        ("platforms", ["simulation.particle_spacing=0.02", "simulation.smoothing_length=0.042"]),
-        ("two_liquids", []),
+        ("salt_dissolve", COARSE),
+        ("platforms", COARSE),
+        ("two_liquids", COARSE),
     ],
 )
 def test_fused_step_equals_the_four_phases_bit_for_bit(precision, scene, overrides):

@@ -5,7 +5,7 @@ import pytest
 import taichi as ti
 from oracle import neighbour_sets
 
-from taichi_sph import LiquidGroup, ParticleSystem
+from taichi_sph import LiquidGroup, ParticleSystem, spatial_hash
 from taichi_sph.spatial_hash import for_each_neighbour
 
 MAX_LISTED = 512
@@ -66,10 +66,18 @@ def check(points, h, **kw):
     return system
 
 
-def test_random_points(ti_f32):
+SCANS = {"serial": (True, True), "chunks": (False, True), "parallel chunks": (False, False)}
+"""The scans of :func:`taichi_sph.spatial_hash.scan_strategy`: the CPU's for small and large
+tables, and the GPU's."""
+
+
+@pytest.mark.parametrize("scan", SCANS)
+def test_random_points(ti_f32, monkeypatch, scan):
+    monkeypatch.setattr(spatial_hash, "scan_strategy", lambda table_size: SCANS[scan])
     rng = np.random.default_rng(0)
     system = check(rng.uniform(0, 1, (1500, 2)), 0.05)
     assert system.spatial_hash.dense
+    assert (system.spatial_hash.serial_scan, system.spatial_hash.serial_offsets) == SCANS[scan]
 
 
 def test_points_on_cell_edges(ti_f32):
@@ -128,11 +136,13 @@ def test_neighbouring_cells_sharing_a_bucket_are_visited_once(ti_f32):
     assert found == neighbour_sets(system.positions().astype(np.float64), 0.1)
 
 
+@pytest.mark.parametrize("scan", SCANS)
 @pytest.mark.parametrize("domain", [((0.0, 0.0), (1.0, 1.0)), ((0.0, 0.0), (100.0, 100.0))])
-def test_a_step_counts_the_particles_where_they_end_up(ti_f32, domain):
+def test_a_step_counts_the_particles_where_they_end_up(ti_f32, monkeypatch, domain, scan):
     """A time step counts each particle into the hash at its new position, and the next
     rebuild starts from those counts: the neighbours found then are still every pair within
     ``h``, in dense and shared buckets alike, and a rebuild clears the counts it used."""
+    monkeypatch.setattr(spatial_hash, "scan_strategy", lambda table_size: SCANS[scan])
     rng = np.random.default_rng(6)
     start = rng.uniform(0.2, 0.8, (800, 2))
     system = make(start, 0.05, domain=domain)
