@@ -15,14 +15,15 @@ counted twice. There is no per-cell capacity: a bucket holds any number of parti
 
 Rebuild (every step, one kernel launch or part of one): count particles per bucket with
 atomics (:func:`count_one`; the time step does it for each particle as it finishes moving, so
-the next rebuild starts counted), an exclusive prefix sum in chunks (a scan within each chunk,
-then the chunks' offsets), scatter, then per bucket its final start, its particles sorted by
-stable id (so results do not depend on thread timing) and copied in bucket order into the
-state's buffers (:func:`taichi_sph.state.gather_slot`) for memory locality. The time step
-computes on the buffers and writes each particle's next state back
-(:func:`taichi_sph.stepper.fused_step`); a rebuild on its own adopts the buffers. Each parallel
-loop ends in a wait for all threads (50-100 us here), so the rebuild has as few as it can:
-three, and the count.
+the next rebuild starts counted), an exclusive prefix sum of the counts, scatter, then per
+bucket its final start, its particles sorted by stable id (so results do not depend on thread
+timing) and copied in bucket order into the state's buffers
+(:func:`taichi_sph.state.gather_slot`) for memory locality. The time step computes on the
+buffers and writes each particle's next state back (:func:`taichi_sph.stepper.fused_step`); a
+rebuild on its own adopts the buffers. Each parallel loop ends in a wait for all threads, and
+on this project's machine each costs 50-100 us of hand-over and more when a core has gone idle
+in the meantime, so the rebuild has as few as it can: on the CPU one (the sort), with the scan
+and scatter as serial loops, for up to ``SERIAL_SCAN_BUCKETS`` buckets, and three above that.
 """
 
 import math
@@ -34,9 +35,10 @@ from .state import DIM, ParticleState, adopt_buffers, gather_slot
 MIN_TABLE_SIZE = 16
 """Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
 SERIAL_SCAN_BUCKETS = 2**18
-"""Largest table that the CPU scans in one serial loop (see :func:`_exclusive_scan`): at
-65,536 buckets (40,000 particles) the serial loop takes 0.07 ms against 0.13 ms for the
-parallel scan, at 1,048,576 (640,000) 1.2 ms against 0.7 ms."""
+"""Largest table that the CPU scans, and whose particles it scatters, in serial loops (see
+:func:`_exclusive_scan`). Mean times in a step: at 65,536 buckets (40,000 particles) 0.13 ms
+serial against 0.24 ms in parallel (a hand-over each), at 262,144 (160,000) about the same, at
+1,048,576 (640,000) the serial scan alone 1.2 ms against 0.7 ms for the parallel one."""
 PAD = 2
 """Cells of padding round the domain: a query point may lie up to one cell outside (a wall
 image), and its 3 x 3 stencil one more."""
@@ -44,7 +46,8 @@ image), and its 3 x 3 stencil one more."""
 
 def scan_strategy(table_size: int) -> tuple[bool, bool]:
     """How :func:`_exclusive_scan` scans a table of ``table_size`` buckets on the running
-    arch: (the whole scan in one serial loop, the chunks' offsets in one serial loop)."""
+    arch: (the whole scan and the scatter in serial loops, the chunks' offsets in one serial
+    loop)."""
     on_cpu = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
     return on_cpu and table_size <= SERIAL_SCAN_BUCKETS, on_cpu
 
@@ -191,7 +194,7 @@ def _exclusive_scan(grid: ti.template(), n):
     A serial loop runs on the launching thread, with none of the 50-100 us hand-over to the
     worker threads (and wake-up of an idle core) that each parallel loop costs on the CPU, but
     at about 1 ns a bucket. So on the CPU a table of up to ``SERIAL_SCAN_BUCKETS`` is scanned
-    in one serial loop; a larger one by a parallel scan within each chunk of buckets, then one
+    in one serial loop (and its particles scattered in another, :func:`_scatter`); a larger one by a parallel scan within each chunk of buckets, then one
     serial loop over the chunks' totals (about the square root of the table's size of them)
     for their offsets, kept in ``chunk_offset``. On a GPU each chunk adds up the totals of the
     chunks before it in parallel (half the table's size of reads in all), rather than one
@@ -234,6 +237,10 @@ def _first_slot(grid: ti.template(), b):
 
 @ti.func
 def _scatter(grid: ti.template(), n):
+    """``order``: the particles of each bucket in the bucket's slots (serially where the scan
+    is serial)."""
+    if ti.static(grid.serial_scan):
+        ti.loop_config(serialize=True)
     for i in range(n):
         b = grid.bucket[i]
         grid.order[_first_slot(grid, b) + grid.rank[i]] = i
