@@ -194,11 +194,12 @@ def _exclusive_scan(grid: ti.template(), n):
     A serial loop runs on the launching thread, with none of the 50-100 us hand-over to the
     worker threads (and wake-up of an idle core) that each parallel loop costs on the CPU, but
     at about 1 ns a bucket. So on the CPU a table of up to ``SERIAL_SCAN_BUCKETS`` is scanned
-    in one serial loop (and its particles scattered in another, :func:`_scatter`); a larger one by a parallel scan within each chunk of buckets, then one
-    serial loop over the chunks' totals (about the square root of the table's size of them)
-    for their offsets, kept in ``chunk_offset``. On a GPU each chunk adds up the totals of the
-    chunks before it in parallel (half the table's size of reads in all), rather than one
-    thread's chain of dependent memory reads."""
+    in one serial loop (and its particles scattered in another, :func:`_scatter`); a larger
+    one by a parallel scan within each chunk of buckets, then one serial loop over the chunks'
+    totals (about the square root of the table's size of them) for their offsets, kept in
+    ``chunk_offset``. On a GPU each chunk adds up the totals of the chunks before it in
+    parallel (half the table's size of reads in all), rather than one thread's chain of
+    dependent memory reads."""
     if ti.static(grid.serial_scan):
         running = 0
         ti.loop_config(serialize=True)
