@@ -126,34 +126,34 @@ class SortedView:
 
 
 @ti.func
+def _copy_reordered(to: ti.template(), source: ti.template(), k, old):
+    """The :data:`REORDERED` fields of entry ``old`` of ``source`` into slot ``k`` of ``to``
+    (a state and its :class:`SortedView`, either way round)."""
+    to.x[k] = source.x[old]
+    to.v[k] = source.v[old]
+    to.group[k] = source.group[old]
+    to.pid[k] = source.pid[old]
+    if ti.static(to.solutes):
+        to.conc[k] = source.conc[old]
+        to.phi[k] = source.phi[old]
+        to.mass[k] = source.mass[old]
+
+
+@ti.func
 def gather_slot(state: ti.template(), k, old, derived: ti.template()):
     """Copy entry ``old`` into slot ``k`` of the buffers (``a`` and ``rho`` too when
     ``derived``: a rebuild on its own keeps them matching the positions)."""
-    state.x_buf[k] = state.x[old]
-    state.v_buf[k] = state.v[old]
-    state.group_buf[k] = state.group[old]
-    state.pid_buf[k] = state.pid[old]
+    _copy_reordered(state.sorted, state, k, old)
     if ti.static(derived):
         state.a_buf[k] = state.a[old]
         state.rho_buf[k] = state.rho[old]
-    if ti.static(state.solutes):
-        state.conc_buf[k] = state.conc[old]
-        state.phi_buf[k] = state.phi[old]
-        state.mass_buf[k] = state.mass[old]
 
 
 @ti.func
 def carry_slot(state: ti.template(), k):
     """Slot ``k`` of the buffers back into the state's own fields (the :data:`REORDERED`
     ones)."""
-    state.x[k] = state.x_buf[k]
-    state.v[k] = state.v_buf[k]
-    state.group[k] = state.group_buf[k]
-    state.pid[k] = state.pid_buf[k]
-    if ti.static(state.solutes):
-        state.conc[k] = state.conc_buf[k]
-        state.phi[k] = state.phi_buf[k]
-        state.mass[k] = state.mass_buf[k]
+    _copy_reordered(state, state.sorted, k, k)
 
 
 @ti.func
