@@ -20,10 +20,12 @@ class ParticleState:
     ``rho``: density (kg/m^2). ``group``: index into the :class:`GroupTable` (i32).
     ``pid``: stable particle id (i32). ``p`` (pressure, Pa m) and ``vol`` (``m / rho``, the
     particle's area, m^2) are scratch that the acceleration derives from ``rho`` before its
-    pair sum, so they are not reordered. The ``*_buf`` twins are scratch space for reordering;
-    ``scratch_i32`` holds per-particle integer results of diagnostics (neighbour counts) and
-    ``vector_sum`` (0-D) their vector sums: a kernel's return type is fixed before ``init``
-    chooses the float width, so vector results go through a field of the right width.
+    pair sum, so they are not reordered. The ``*_buf`` twins are where the spatial hash puts
+    the particles in bucket order; ``sorted`` (a :class:`SortedView`) is the state as seen
+    through them, which the time step computes on. ``scratch_i32`` holds per-particle integer
+    results of diagnostics (neighbour counts) and ``vector_sum`` (0-D) their vector sums: a
+    kernel's return type is fixed before ``init`` chooses the float width, so vector results
+    go through a field of the right width.
     """
 
     def __init__(self, capacity: int, solutes: bool = False):
