@@ -13,6 +13,7 @@ import h5py
 import numpy as np
 import pytest
 from conftest import TINY_SCENE
+from lagrangebench_loader import generator_statistics
 
 from taichi_sph.app.sweeps import command
 from taichi_sph.app.sweeps.dataset import split_members
@@ -24,8 +25,11 @@ TINY = TINY_SCENE.replace("[[liquids]]", "duration = 0.3\n[[liquids]]", 1)
 TIMING = ("wall_time", "particle_steps_per_second")
 
 
-def sweep_file(tmp_path, values, extra=""):
-    (tmp_path / "tiny.toml").write_text(TINY)
+def sweep_file(tmp_path, values, extra="", duration=None):
+    scene = TINY if duration is None else TINY.replace("duration = 0.3", f"duration = {duration}")
+    if duration is not None:
+        scene = scene.replace("[render]", "[render]\nfps = 100")
+    (tmp_path / "tiny.toml").write_text(scene)
     path = tmp_path / "visc.toml"
     path.write_text(
         'scene = "tiny.toml"\n[[parameters]]\nkey = "liquids.water.viscosity"\n'
@@ -110,7 +114,7 @@ def test_a_killed_sweep_runs_only_its_unfinished_members_again(tmp_path):
 
 
 def test_dataset_reopens_with_the_shapes_and_statistics_its_metadata_claims(tmp_path):
-    path = sweep_file(tmp_path, [20.0, 25.0, 30.0, 40.0])
+    path = sweep_file(tmp_path, [20.0, 25.0, 30.0, 40.0], extra="", duration=0.25)
     out = tmp_path / "out"
     args = [str(path), "--out", str(out), "--workers", "2", "--quiet"]
     assert command.main(args + ["--dataset", "lagrangebench"]) == 0
@@ -118,30 +122,29 @@ def test_dataset_reopens_with_the_shapes_and_statistics_its_metadata_claims(tmp_
     splits = meta["members"]
     assert sorted(splits["train"] + splits["valid"] + splits["test"]) == [0, 1, 2, 3]
     assert len(splits["valid"]) == len(splits["test"]) == 1
-    frames = 10  # 0.3 s at 30 frames per second, both ends
-    train = []
+    frames, walls = 26, 22 * 14 - 20 * 12  # 0.25 s at 100 frames per second, both ends
+    origin = np.array(meta["origin"])
     for split in ("train", "valid", "test"):
         with h5py.File(out / "dataset" / f"{split}.h5", "r") as f:
             assert len(f) == meta[f"num_trajs_{split}"] == len(splits[split])
+            assert meta[f"sequence_length_{split}"] == frames - 1
             for k, member in enumerate(splits[split]):
                 group = f[f"{k:05d}"]
                 assert group.attrs["member"] == member
                 pos = group["position"][:]
-                assert pos.shape == (frames, 60, 2) == (meta[f"sequence_length_{split}"], 60, 2)
-                assert np.array_equal(group["particle_type"][:], np.zeros(60))
+                assert pos.shape == (frames, 60 + walls, 2)
+                assert np.array_equal(group["particle_type"][:60], np.zeros(60))
+                assert np.array_equal(group["particle_type"][60:], np.ones(walls))
                 trajectory = np.load(out / f"member_{member:03d}" / "trajectory.npz")
-                assert np.array_equal(pos, trajectory["position"])
-                if split == "train":
-                    train.append(pos.astype(np.float64))
-    vel = np.concatenate([np.diff(p, axis=0).reshape(-1, 2) for p in train])
-    acc = np.concatenate([(p[2:] - 2 * p[1:-1] + p[:-2]).reshape(-1, 2) for p in train])
-    np.testing.assert_allclose(meta["vel_mean"], vel.mean(axis=0), rtol=1e-6, atol=1e-12)
-    np.testing.assert_allclose(meta["vel_std"], vel.std(axis=0), rtol=1e-6)
-    np.testing.assert_allclose(meta["acc_mean"], acc.mean(axis=0), rtol=1e-5, atol=1e-12)
-    np.testing.assert_allclose(meta["acc_std"], acc.std(axis=0), rtol=1e-5)
-    assert meta["bounds"] == [[0.0, 1.0], [0.0, 0.6]] and meta["dim"] == 2
-    assert meta["default_connectivity_radius"] == 0.105 and meta["num_particles_max"] == 60
-    assert meta["dt"] * meta["write_every"] == pytest.approx(1 / 30)
+                assert np.array_equal(pos[:, :60], (trajectory["position"] - origin).astype("f4"))
+    for key, value in generator_statistics(out / "dataset").items():
+        np.testing.assert_allclose(meta[key], value, rtol=1e-9, atol=1e-15)
+    assert meta["bounds"] == [[0.0, 1.1], [0.0, 0.7]] and meta["dim"] == 2
+    np.testing.assert_allclose(origin, [-0.05, -0.05])
+    assert meta["default_connectivity_radius"] == pytest.approx(1.45 * 0.05)
+    assert meta["smoothing_length"] == 0.105 and meta["num_particles_max"] == 60 + walls
+    assert meta["dt"] * meta["write_every"] == pytest.approx(1 / 100)
+    assert (out / "dataset" / "force.py").exists()
 
 
 def test_sweep_files_expand_and_reject_mistakes(tmp_path):

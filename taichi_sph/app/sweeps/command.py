@@ -23,15 +23,8 @@ from ...core.runtime import ARCHES
 from ...scene.errors import ConfigError
 from ..progress import ProgressBar
 from . import dataset as datasets
-from .member import (
-    FAILED,
-    FINISHED,
-    INTERRUPTED,
-    RESULT,
-    TRAJECTORY,
-    read_result,
-    write_result,
-)
+from .lagrangebench import CONNECTIVITY_SPACINGS, DatasetError
+from .member import FAILED, FINISHED, INTERRUPTED, RESULT, read_result, write_result
 from .spec import SweepSpec, load_sweep
 from .summary import plot, rows, write_tables
 
@@ -57,6 +50,14 @@ def parser() -> argparse.ArgumentParser:
         "--dataset",
         choices=datasets.FORMATS,
         help="also write the finished members' trajectories as an ML dataset",
+    )
+    p.add_argument(
+        "--connectivity-radius",
+        type=float,
+        default=CONNECTIVITY_SPACINGS,
+        metavar="SPACINGS",
+        help="the dataset's connectivity radius in particle spacings "
+        f"(default {CONNECTIVITY_SPACINGS:g}, LagrangeBench's)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     return p
@@ -86,7 +87,7 @@ def tasks_to_run(
         folder = member_folder(out, index)
         result = read_result(folder)
         status = None if result is None else result["status"]
-        complete = not trajectories or (folder / TRAJECTORY).exists()
+        complete = not trajectories or datasets.has_trajectory(folder)
         if (status == FINISHED and complete) or (status == FAILED and not retry):
             continue
         tasks.append(
@@ -158,10 +159,14 @@ def main(argv: list[str]) -> int:
 
         load_scene(spec.scene, spec.fixed)  # the base scene itself must be sound
         _check_keys(spec, str(sweep_path(args.sweep)))
+        if args.dataset:
+            datasets.check_plan(spec)
         out = args.out if args.out is not None else Path("out") / f"sweep_{spec.name}"
         _claim(out, spec)
-    except ConfigError as exc:
+    except (ConfigError, DatasetError) as exc:
         return _fail(str(exc))
+    if not args.connectivity_radius > 0:
+        return _fail("--connectivity-radius must be a positive number of spacings")
     tasks = tasks_to_run(
         spec,
         out,
@@ -248,18 +253,22 @@ def _report(spec: SweepSpec, out: Path, args, wall: float, ran: int) -> int:
     csv_path, json_path = write_tables(out, table, info)
     figure = plot(out, table, keys, names)
     failed = [r for r in table if r["status"] != FINISHED]
-    dataset_path = None
+    dataset_path, refused = None, False
     if args.dataset:
         finished = {
             r["member"]: member_folder(out, r["member"])
             for r in table
-            if r["status"] == FINISHED and (member_folder(out, r["member"]) / TRAJECTORY).exists()
+            if r["status"] == FINISHED and datasets.has_trajectory(member_folder(out, r["member"]))
         }
-        if finished:
-            try:
-                dataset_path = datasets.write_lagrangebench(out, finished, spec.seed, spec.name)
-            except ImportError:
-                return _fail("--dataset needs h5py: pip install 'taichi_sph[sweep]'")
+        try:
+            dataset_path = datasets.write_lagrangebench(
+                out, finished, spec.seed, spec.name, args.connectivity_radius
+            )
+        except ImportError:
+            return _fail("--dataset needs h5py: pip install 'taichi_sph[sweep]'")
+        except DatasetError as exc:
+            print(f"error: no dataset written: {exc}", file=sys.stderr)
+            refused = True
     if not args.quiet:
         print(
             f"{len(table)} members: {len(table) - len(failed)} finished, {len(failed)} "
@@ -272,7 +281,7 @@ def _report(spec: SweepSpec, out: Path, args, wall: float, ran: int) -> int:
             f"wrote {csv_path}, {json_path.name}, {figure.name}"
             + (f" and {dataset_path}" if dataset_path else "")
         )
-    return EXIT_FAILED_MEMBERS if failed else EXIT_OK
+    return EXIT_FAILED_MEMBERS if failed or refused else EXIT_OK
 
 
 def _fail(message: str) -> int:

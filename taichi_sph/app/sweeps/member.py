@@ -5,8 +5,9 @@ if asked for) and ``result.json``: ``status`` ("finished", "failed", or "interru
 by Ctrl-C or SIGTERM, run again by a re-run), ``reason``, the
 parameters and the metrics. ``result.json`` is written last and atomically, so a member
 without one did not finish (a killed sweep) and is run again; a failed one is run again only
-when asked. With a dataset requested the member also keeps ``trajectory.npz``: the positions
-of every particle at every frame (frames, particles, 2) and each particle's type (its group).
+when asked. With a dataset requested the member also keeps ``trajectory.npz``
+(:func:`.dataset.trajectory_arrays`): its particles' positions at every frame, their liquids
+and LagrangeBench codes, and the solid-wall particles of the tank and the obstacles.
 
 Metrics: the surge front at a time is :func:`taichi_sph.app.validation.measure.surge_front` at
 the frame nearest that time; the final kinetic energy, ``sum m |v|^2 / 2`` at the last frame,
@@ -24,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .dataset import TRAJECTORY, trajectory_arrays
+
 RESULT = "result.json"
-TRAJECTORY = "trajectory.npz"
 FINISHED, FAILED, INTERRUPTED = "finished", "failed", "interrupted"  # the last runs again
 
 
@@ -131,12 +133,7 @@ def _simulate(task: dict, folder: Path) -> dict:
         from ...outputs.jsonio import atomic_write
 
         derived = json.loads((folder / "config.json").read_text())["derived"]
-        arrays = {
-            "position": np.stack(recorder.positions),  # (frames, particles, 2)
-            "particle_type": recorder.types,
-            "dt": np.float64(derived["dt"]),
-            "steps_per_frame": np.int64(derived["steps_per_frame"]),
-        }
+        arrays = trajectory_arrays(scene, recorder.positions, recorder.types, derived)
         atomic_write(folder / TRAJECTORY, lambda f: np.savez(f, **arrays))
     if report.status == STOPPED:  # Ctrl-C or SIGTERM: a re-run of the sweep runs it again
         return {"status": INTERRUPTED, "reason": report.reason}
