@@ -51,9 +51,7 @@ def sweep_of(tmp_path, scene, values=None, extra=()):
 def run_in_process(path, out):
     """Every member of the sweep at ``path`` in this process (no worker start-up)."""
     spec = load_sweep(path)
-    tasks = command.tasks_to_run(
-        spec, out, arch="cpu", workers=1, retry=False, trajectories=True
-    )
+    tasks = command.tasks_to_run(spec, out, arch="cpu", workers=1, retry=False, trajectories=True)
     start()
     for task in tasks:
         task["threads"] = None
@@ -89,9 +87,10 @@ def test_a_built_in_scene_dataset_loads_and_batches_as_lagrangebench_reads_it(tm
     assert set(np.unique(liquid[:n])) == set(range(n_liquids)) and np.all(liquid[n:] == -1)
     expected = np.where(np.array(solid)[liquid[:n]], SOLID_WALL, FLUID)
     np.testing.assert_array_equal(codes[:n], expected)
-    assert np.all(codes[n:] == SOLID_WALL) and kinematic_mask(codes).sum() == len(codes) - (
-        expected == FLUID
-    ).sum()
+    assert (
+        np.all(codes[n:] == SOLID_WALL)
+        and kinematic_mask(codes).sum() == len(codes) - (expected == FLUID).sum()
+    )
     origin = np.array(meta["origin"])
     np.testing.assert_array_equal(stored[:, :n], (trajectory["position"] - origin).astype("f4"))
     walls = stored[:, n:]

@@ -22,7 +22,8 @@ from taichi_sph.scene.errors import ConfigError
 
 TINY = TINY_SCENE.replace("[[liquids]]", "duration = 0.3\n[[liquids]]", 1)
 
-TIMING = ("wall_time", "particle_steps_per_second")
+TIMING = ("wall_time", "particle_steps_per_second", "node")
+"""Columns that differ between two runs of the same members: times, and the node that ran each."""
 
 
 def sweep_file(tmp_path, values, extra="", duration=None):

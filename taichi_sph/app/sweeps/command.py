@@ -197,7 +197,8 @@ def main(argv: list[str]) -> int:
 
     start = time.perf_counter()
     show()
-    from .engines import run_local, run_ray
+    from .engines import run_local
+    from .ray_engine import run_ray
 
     # Ctrl-C and SIGTERM stop the sweep (SIGINT too is set: a shell may start it ignored)
     previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}

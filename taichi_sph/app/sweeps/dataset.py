@@ -93,7 +93,8 @@ def check_plan(spec) -> None:
         records[index] = _scene_record(scenes[index])
     if records:
         first = scenes[min(scenes)]
-        lb.frames_needed(records[min(records)]["frames"], first.render.fps, first.simulation.duration)
+        frames = records[min(records)]["frames"]
+        lb.frames_needed(frames, first.render.fps, first.simulation.duration)
         lb.check_shared(records)
 
 

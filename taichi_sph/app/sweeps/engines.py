@@ -1,19 +1,16 @@
-"""Where a sweep's members run: a local process pool, or a Ray cluster.
+"""Where a sweep's members run: a local process pool here, or Ray (:mod:`.ray_engine`).
 
 Both take the members' tasks and call ``done(result)`` as each member ends, and
 ``running(count)`` when the number of running members changes; neither retries a member on
 its own (a re-run of the sweep decides that). The local pool is Python's
 ``concurrent.futures.ProcessPoolExecutor`` with fresh ("spawn") worker processes, one member
-per process, so a member's Taichi runtime never outlives it. Ray is used through its public
-API (``ray.init``, ``ray.remote``, ``ray.wait``); ``address="local"`` starts a Ray instance on
-this machine, any other address joins that cluster.
+per process, so a member's Taichi runtime never outlives it.
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing
-import os
 import sys
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -95,59 +92,3 @@ def run_local(tasks: list[dict], workers: int, done: Callable, running: Callable
         raise
     pool.shutdown(wait=True)
     running(0)
-
-
-def run_ray(
-    tasks: list[dict], workers: int, address: str, done: Callable, running: Callable
-) -> None:
-    """Run ``tasks`` on Ray at ``address`` ("local": a new instance here with ``workers``
-    CPUs)."""
-    try:
-        import ray
-    except ImportError:
-        raise RuntimeError("the Ray engine needs Ray: pip install 'taichi_sph[sweep]'") from None
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address == "local":
-            ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                runtime_env={"env_vars": {"PYTHONPATH": _python_path()}},
-            )
-        else:
-            ray.init(address=address, log_to_driver=False)
-    try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(run_member)
-        refs = {remote.remote(task): task for task in tasks}
-        pending = list(refs)
-        try:
-            while pending:
-                running(min(workers, len(pending)))
-                ready, pending = ray.wait(pending, num_returns=1)
-                for ref in ready:
-                    try:
-                        done(ray.get(ref))
-                    except ray.exceptions.RayError as exc:
-                        done(worker_died(refs[ref], str(exc).splitlines()[0]))
-        except KeyboardInterrupt:  # queued members cancelled, running ones interrupted
-            for ref in pending:
-                ray.cancel(ref, force=False)
-            for ref in pending:
-                try:
-                    done(ray.get(ref, timeout=120))
-                except (ray.exceptions.RayError, KeyboardInterrupt):
-                    done(interrupted(refs[ref], "the sweep was interrupted"))
-            raise
-        finally:
-            running(0)
-    finally:
-        if started_here:
-            ray.shutdown()
-
-
-def _python_path() -> str:
-    """This package's parent folder before the caller's ``PYTHONPATH``, so that Ray's workers
-    import the same taichi_sph and still find what the caller's path holds."""
-    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    return os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH", "")) if p)

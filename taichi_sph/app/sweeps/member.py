@@ -1,9 +1,10 @@
 """One member of a sweep, run inside a worker process: its scene, its metrics, its result.
 
 A member's folder holds the usual run outputs (``config.json``, ``manifest.json``, the video
-if asked for) and ``result.json``: ``status`` ("finished", "failed", or "interrupted": stopped
-by Ctrl-C or SIGTERM, run again by a re-run), ``reason``, the
-parameters and the metrics. ``result.json`` is written last and atomically, so a member
+if asked for), ``started.json`` (written first: the member, its process and its node) and
+``result.json``: ``status`` ("finished", "failed", or "interrupted": stopped by Ctrl-C or
+SIGTERM, or its node died; run again by a re-run), ``reason``, the parameters, the metrics and
+the ``node`` that ran it. ``result.json`` is written last and atomically, so a member
 without one did not finish (a killed sweep) and is run again; a failed one is run again only
 when asked. With a dataset requested the member also keeps ``trajectory.npz``
 (:func:`.dataset.trajectory_arrays`): its particles' positions at every frame, their liquids
@@ -19,6 +20,8 @@ from __future__ import annotations
 
 import json
 import os
+import socket
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -28,7 +31,26 @@ import numpy as np
 from .dataset import TRAJECTORY, trajectory_arrays
 
 RESULT = "result.json"
+STARTED = "started.json"
 FINISHED, FAILED, INTERRUPTED = "finished", "failed", "interrupted"  # the last runs again
+
+
+def this_node() -> str:
+    """The machine running this process: on a Ray node its address and the first 12 digits of
+    its node id, elsewhere the host name."""
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        node = ray.get_runtime_context().get_node_id()
+        return f"{ray.util.get_node_ip_address()}/{node[:12]}"
+    return socket.gethostname()
+
+
+def read_started(folder: Path) -> dict | None:
+    """A member's ``started.json`` (``member``, ``pid``, ``node``), None before it started."""
+    try:
+        return json.loads((Path(folder) / STARTED).read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
 
 
 def read_result(folder: Path) -> dict | None:
@@ -74,6 +96,8 @@ def run_member(task: dict) -> dict:
     ``parameters``, ``front_at``, ``metric_names``, ``arch``, ``threads``, ``video``,
     ``trajectory``) and return its result, also written to ``result.json``. Every problem of
     the member (bad parameters, a blow-up, an exception) becomes a failed result."""
+    from ...outputs.jsonio import write_json
+
     folder = Path(task["folder"])
     folder.mkdir(parents=True, exist_ok=True)
     (folder / RESULT).unlink(missing_ok=True)
@@ -84,7 +108,9 @@ def run_member(task: dict) -> dict:
         "parameters": task["parameters"],
         "metrics": dict.fromkeys(task["metric_names"]),
         "pid": os.getpid(),
+        "node": this_node(),
     }
+    write_json(folder / STARTED, {k: result[k] for k in ("member", "pid", "node")})
     start = time.perf_counter()
     try:
         result.update(_simulate(task, folder))

@@ -1,6 +1,6 @@
-"""A sweep's summary: one row per member (parameters, status, reason, metrics) as CSV and JSON,
-and a plot of every metric against every varied parameter (finished members as dots, failed
-ones as crosses along the bottom)."""
+"""A sweep's summary: one row per member (parameters, status, reason, metrics, the node that
+ran it, its wall time) as CSV and JSON, and a plot of every metric against every varied
+parameter (finished members as dots, failed ones as crosses along the bottom)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ def rows(results: list[dict], keys: list[str], metric_names: list[str]) -> list[
         row = {"member": r["member"], "status": r["status"], "reason": r.get("reason", "")}
         row.update({k: r["parameters"].get(k) for k in keys})
         row.update({m: (r.get("metrics") or {}).get(m) for m in metric_names})
+        row["node"] = r.get("node")
         row["wall_time"] = r.get("wall_time")
         out.append(row)
     return out
