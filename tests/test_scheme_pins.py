@@ -1,6 +1,7 @@
 """The Mueller 2003 scheme gives the same bits as before it became a scheme object: positions
 and velocities after 200 steps of each pinned scene, f32 and f64 (``data/muller2003_pins.json``,
-taken on main before the restructuring)."""
+taken on main before the restructuring, one digest per kind of machine it was taken on: compiled
+bits depend on the CPU's instruction set)."""
 
 import hashlib
 import json
@@ -39,7 +40,7 @@ def test_muller2003_keeps_its_bits(precision, case):
         float(x.astype(np.float64).sum()),
         float(np.linalg.norm(v.astype(np.float64), axis=1).sum()),
     )
-    assert digest.hexdigest() == pin["sha256"], (
+    assert digest.hexdigest() in pin["sha256"], (  # one digest per machine kind (see the data)
         f"{case} {precision}: sums {sums} against the pinned "
         f"{(pin['position_sum'], pin['speed_sum'])}"
     )

@@ -100,6 +100,12 @@ def for_each_ghost(
     The image of ``x_j`` across the walls ``F`` is ``flip * x_j + offset`` with ``flip = -1``
     on mirrored axes (``+1`` elsewhere) and ``offset = 2 b`` there; ``task`` gets ``flip`` to
     mirror ``v_j`` the same way (free slip: the normal component reversed).
+
+    The three images are unrolled at compile time (the mirrored axes are then constants), as
+    the Mueller 2003 scheme was first built: as a run-time loop the compiler fuses the image
+    arithmetic differently on some CPUs (seen on an AVX2 machine without AVX-512), and the f64
+    densities next to mirror walls moved in their last bit. Unrolled, they keep their bits
+    on every machine tried, for about 0.6 s more of cold compile time per scene.
     """
     xi = state.x[i]
     reach = scheme.support(params)
@@ -114,12 +120,12 @@ def for_each_ghost(
         elif hi[a] - xi[a] < reach:
             near[a] = 1
             wall[a] = hi[a]
-    for image in range(1, 2**DIM):  # a loop, not unrolled: the task's code appears once
+    for image in ti.static(range(1, 2**DIM)):
         use = True
         flip = ti.Vector.one(float, DIM)
         offset = ti.Vector.zero(float, DIM)
         for a in ti.static(range(DIM)):
-            if image >> a & 1:
+            if ti.static(image >> a & 1):
                 if near[a] == 0:
                     use = False
                 flip[a] = -1.0
