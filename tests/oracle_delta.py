@@ -75,7 +75,9 @@ def rates(state, params):
                 s += VOL[j] * art * (vij @ d[j]) / soft * grad
             # density rate: a wall's own velocity is zero
             vij = v[i] - (0.0 if wall[j] else v[j])
-            drho[i] += F[j] * RHO[j] * VOL[j] * (vij @ d[j])
+            own = not wall[j] and grp[j] == grp[i]
+            rho_j = RHO[j] if own or len(m) == 1 else rho[i]  # several liquids: by volume
+            drho[i] += F[j] * rho_j * VOL[j] * (vij @ d[j])
             if not wall[j] and grp[j] == grp[i]:
                 hydro = rho0[grp[i]] / c0[grp[i]] ** 2 * (g @ d[j])
                 psi = 2.0 * ((rho[i] - rho[j]) - hydro)

@@ -74,7 +74,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     """The delta-SPH scheme (see the module text)."""
 
     name = "delta_sph"
-    static_flags = ("no_slip", "shifting")
+    static_flags = ("no_slip", "shifting", "several_liquids")
     support_per_h = 2.0
     cells_per_support = 2
     default_h_per_dx = 1.5
@@ -99,6 +99,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         self.no_slip = self.wall_model == "no_slip"
         self.measures_floor_force = True
         self.shifting = bool(self.options.shifting)
+        self.several_liquids = len(groups) > 1
         self.sound_speeds: np.ndarray | None = None  # per group, set by prepare()
 
     # -- host side ---------------------------------------------------------------------------

@@ -79,6 +79,9 @@ class DeltaPairTerms:
                 if not wall and state.div[j] < params.fs[None]:
                     surface = 1.0
                 slope = (state.rho[j] - state.rho[i]) * vol_j * grad  # for the shifted density
+                if ti.static(self.several_liquids):  # noqa: SIM102 (compile-time): own liquid only
+                    if wall or state.group[j] != state.group[i]:
+                        slope = ti.Vector.zero(float, 2)
                 acc += ti.Vector(
                     [
                         s[0],
@@ -104,7 +107,10 @@ class DeltaPairTerms:
         with the velocities just kicked (``v_live``; a wall's own is zero) and the pair's
         separation at the half step, ``x_ij + v_ij dt / 2`` (the midpoint rule, second order;
         the pair itself was found at the whole step). ``m_j = rho_j V_j`` for fluid and wall
-        particles alike."""
+        particles alike; with several liquids, a neighbour of another liquid or a wall counts
+        as ``rho_i V_j`` (each liquid keeps its own density across an interface: Hu & Adams
+        2006, Grenier et al. 2009), since ``c0^2`` times the density jump would otherwise
+        drown the buoyancy that drives the flow."""
         if j != i:
             h = params.h[None]
             v_ij = state.v_live[i]
@@ -114,8 +120,12 @@ class DeltaPairTerms:
             half = x_ij + params.half_dt[None] * v_ij
             f = grad_factor_wendland(ti.sqrt(half.dot(half)), h)
             vol_j = state.vol[j]
-            rate = state.rho[j] * vol_j * v_ij.dot(half)
             gi = state.group[i]
+            rho_j = state.rho[j]
+            if ti.static(self.several_liquids):  # noqa: SIM102 (the outer test is compile-time)
+                if not fluid or state.group[j] != gi:
+                    rho_j = state.rho[i]  # another liquid, or a wall: by its volume
+            rate = rho_j * vol_j * v_ij.dot(half)
             if fluid and state.group[j] == gi:  # density diffusion, within one liquid
                 c0 = params.c0[gi]
                 hydro = params.reference_density[gi] / (c0 * c0) * params.gravity[None].dot(half)
