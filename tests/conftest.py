@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+
 import pytest
 
 from taichi_sph.core import runtime
@@ -27,6 +29,31 @@ width = 160
 height = 96
 """
 """A 60-particle dam break in a 1 x 0.6 m tank, small frames: for tests of whole runs."""
+
+VARYING_COLUMNS = ("wall_time", "particle_steps_per_second", "node")
+"""Summary columns that differ between two runs of the same members: times, and the node."""
+
+
+def sweep_file(tmp_path, values, extra="", duration=0.3):
+    """A sweep of the tiny scene (``duration`` s; 100 frames per second when it is not the
+    default 0.3 s) over water's viscosity, with fronts at 0.1 and 0.3 s and ``extra`` metrics
+    lines; returns its path."""
+    scene = TINY_SCENE.replace("[[liquids]]", f"duration = {duration}\n[[liquids]]", 1)
+    if duration != 0.3:
+        scene = scene.replace("[render]", "[render]\nfps = 100")
+    (tmp_path / "tiny.toml").write_text(scene)
+    path = tmp_path / "visc.toml"
+    path.write_text(
+        'scene = "tiny.toml"\n[[parameters]]\nkey = "liquids.water.viscosity"\n'
+        f"values = {values!r}\n[metrics]\nfront_at = [0.1, 0.3]\n{extra}"
+    )
+    return path
+
+
+def table(out):
+    """A sweep's ``summary.csv`` as rows of strings."""
+    with open(out / "summary.csv") as f:
+        return list(csv.DictReader(f))
 
 
 def start(precision: str = "f32") -> runtime.Runtime:

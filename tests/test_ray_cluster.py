@@ -4,7 +4,6 @@ worker node killed mid-sweep loses no finished member while its running member i
 interrupted and finishes on a re-run; a node that cannot see the output folder returns its
 member's files through the object store."""
 
-import csv
 import json
 import subprocess
 import sys
@@ -12,7 +11,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import TINY_SCENE, start
+from conftest import VARYING_COLUMNS, start, sweep_file, table
 from ray.cluster_utils import Cluster
 
 from taichi_sph.app.sweeps import command
@@ -20,25 +19,7 @@ from taichi_sph.app.sweeps.member import RESULT, read_started
 from taichi_sph.app.sweeps.ray_engine import TOKEN, receive, run_on_node
 from taichi_sph.app.sweeps.spec import load_sweep
 
-VARYING = ("wall_time", "particle_steps_per_second", "node")
-"""Summary columns that differ between runs of the same members."""
-
-
-def sweep(tmp_path, values):
-    (tmp_path / "tiny.toml").write_text(
-        TINY_SCENE.replace("[[liquids]]", "duration = 0.3\n[[liquids]]", 1)
-    )
-    path = tmp_path / "visc.toml"
-    path.write_text(
-        'scene = "tiny.toml"\n[[parameters]]\nkey = "liquids.water.viscosity"\n'
-        f"values = {values!r}\n[metrics]\nfront_at = [0.1, 0.3]\nfinal_kinetic_energy = true\n"
-    )
-    return path
-
-
-def table(out):
-    with open(out / "summary.csv") as f:
-        return list(csv.DictReader(f))
+KINETIC = "final_kinetic_energy = true\n"
 
 
 @pytest.fixture
@@ -54,7 +35,7 @@ def cluster():
 
 def test_a_sweep_across_two_nodes_survives_a_killed_node(tmp_path, cluster):
     nodes, head, worker = cluster
-    path = sweep(tmp_path, [20.0, 25.0, 30.0, 40.0])
+    path = sweep_file(tmp_path, [20.0, 25.0, 30.0, 40.0], KINETIC)
     local, out = tmp_path / "local", tmp_path / "cluster"
     assert command.main([str(path), "--out", str(local), "--workers", "2", "--quiet"]) == 0
     argv = ["sweep", str(path), "--out", str(out), "--workers", "2", "--quiet"]
@@ -89,12 +70,12 @@ def test_a_sweep_across_two_nodes_survives_a_killed_node(tmp_path, cluster):
     for member, text in kept.items():
         assert (out / f"member_{int(member):03d}" / RESULT).read_text() == text
     assert json.loads((out / "summary.json").read_text())["members_run_this_time"] == 1
-    strip = [{k: v for k, v in r.items() if k not in VARYING} for r in table(local)]
-    assert strip == [{k: v for k, v in r.items() if k not in VARYING} for r in again]
+    strip = [{k: v for k, v in r.items() if k not in VARYING_COLUMNS} for r in table(local)]
+    assert strip == [{k: v for k, v in r.items() if k not in VARYING_COLUMNS} for r in again]
 
 
 def test_a_node_that_cannot_see_the_folder_returns_the_member_files(tmp_path):
-    path = sweep(tmp_path, [20.0])
+    path = sweep_file(tmp_path, [20.0], KINETIC)
     driver_side = tmp_path / "out"
     (driver_side / TOKEN).parent.mkdir()
     (driver_side / TOKEN).write_text("the driver's token")

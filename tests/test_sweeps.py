@@ -1,7 +1,6 @@
 """Sweeps: members in a local pool and on Ray, failures recorded with their reasons, re-runs
 that only run what is unfinished, and a LagrangeBench-style dataset read back with h5py."""
 
-import csv
 import json
 import os
 import signal
@@ -12,7 +11,7 @@ import time
 import h5py
 import numpy as np
 import pytest
-from conftest import TINY_SCENE
+from conftest import TINY_SCENE, VARYING_COLUMNS, sweep_file, table
 from lagrangebench_loader import generator_statistics
 
 from taichi_sph.app.sweeps import command
@@ -21,27 +20,7 @@ from taichi_sph.app.sweeps.spec import load_sweep
 from taichi_sph.scene.errors import ConfigError
 
 TINY = TINY_SCENE.replace("[[liquids]]", "duration = 0.3\n[[liquids]]", 1)
-
-TIMING = ("wall_time", "particle_steps_per_second", "node")
-"""Columns that differ between two runs of the same members: times, and the node that ran each."""
-
-
-def sweep_file(tmp_path, values, extra="", duration=None):
-    scene = TINY if duration is None else TINY.replace("duration = 0.3", f"duration = {duration}")
-    if duration is not None:
-        scene = scene.replace("[render]", "[render]\nfps = 100")
-    (tmp_path / "tiny.toml").write_text(scene)
-    path = tmp_path / "visc.toml"
-    path.write_text(
-        'scene = "tiny.toml"\n[[parameters]]\nkey = "liquids.water.viscosity"\n'
-        f"values = {values!r}\n[metrics]\nfront_at = [0.1, 0.3]\n{extra}"
-    )
-    return path
-
-
-def table(out):
-    with open(out / "summary.csv") as f:
-        return list(csv.DictReader(f))
+TIMING = VARYING_COLUMNS
 
 
 def test_local_sweep_records_every_member_and_why_some_failed(tmp_path, capsys):
