@@ -156,3 +156,19 @@ def test_a_dataset_lagrangebench_would_misread_is_refused(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1, err
         assert not any(out.glob("member_*"))  # refused before any member ran
+
+
+def test_members_with_different_steps_share_the_frame_interval_in_the_metadata(tmp_path):
+    path = tmp_path / "steps.toml"
+    fixed = [*SHORT, "simulation.particle_spacing=0.1", "simulation.smoothing_length=0.21"]
+    path.write_text(
+        f'scene = "dam_break"\nset = {fixed!r}\n[[parameters]]\nkey = "simulation.dt"\n'
+        "values = [0.001, 0.0005, 0.00025]\n"
+    )
+    spec, folders = run_in_process(path, tmp_path)
+    target = datasets.write_lagrangebench(tmp_path, folders, spec.seed, spec.name)
+    meta = json.loads((target / "metadata.json").read_text())
+    assert meta["dt"] == pytest.approx(0.01) and meta["write_every"] == 1
+    assert meta["solver_dt"] == {"0": 0.001, "1": 0.0005, "2": 0.00025}
+    train, valid, _ = setup_data(target)
+    assert len(train) == 17 and valid[0][0].shape[1] == 26
