@@ -39,7 +39,8 @@ def rates(state, params):
     """Accelerations (N, 2) and density rates (N,) of the fluid particles.
 
     ``state``: fluid ``x, v, rho, group`` and walls ``xw``; ``params``: ``mass, rho0, c0, mu``
-    per group, ``g, h, dx, alpha, delta, no_slip``."""
+    per group, ``g, h, dx, alpha, delta, no_slip`` and, for the hydrostatic subtraction,
+    ``subtract, rho_h, lid``."""
     x, v, rho, grp = state["x"], state["v"], state["rho"], state["group"]
     m, rho0, c0, mu = params["mass"], params["rho0"], params["c0"], params["mu"]
     g, h, dx = np.asarray(params["g"]), params["h"], params["dx"]
@@ -53,6 +54,9 @@ def rates(state, params):
     P = np.concatenate([p, pw])
     VOL = np.concatenate([m[grp] / rho, np.full(len(xw), dx * dx)])
     wall = np.arange(len(X)) >= n
+    bg = np.zeros(len(X))  # the subtracted hydrostatic pressure, rho_h g . (x - x_lid)
+    if params.get("subtract"):
+        bg = params["rho_h"] * g[1] * (X[:, 1] - params["lid"])
     acc = np.zeros((n, 2))
     drho = np.zeros(n)
     for i in range(n):
@@ -64,7 +68,7 @@ def rates(state, params):
         s = np.zeros(2)
         for j in np.nonzero(near)[0]:
             grad = F[j] * d[j]
-            s += -(p[i] + P[j]) * VOL[j] * grad
+            s += -(p[i] - bg[i] + P[j] - bg[j]) * VOL[j] * grad
             if not wall[j] or params["no_slip"]:
                 vij = v[i] - V[j]
                 soft = r2[j] + (ETA * h) ** 2
@@ -82,5 +86,5 @@ def rates(state, params):
                 hydro = rho0[grp[i]] / c0[grp[i]] ** 2 * (g @ d[j])
                 psi = 2.0 * ((rho[i] - rho[j]) - hydro)
                 drho[i] += F[j] * params["delta"] * h * c0[grp[i]] * VOL[j] * psi
-        acc[i] = s / rho[i] + g
+        acc[i] = s / rho[i] + g * (1.0 - params["rho_h"] / rho[i] if params.get("subtract") else 1)
     return {"a": acc, "drho": drho, "p": p, "pw": pw, "rhow": rhow, "vw": vw}

@@ -23,9 +23,10 @@ def groups():
     ]
 
 
-def random_system(rng, wall_model, n_groups=2):
+def random_system(rng, wall_model, n_groups=2, options=None):
     """A jittered block in a small tank, random velocities and densities (by restore)."""
     system = ParticleSystem(
+        options=options,
         domain=((0.0, 0.0), (0.2, 0.15)),
         smoothing_length=H,
         groups=groups()[:n_groups],
@@ -94,6 +95,9 @@ def oracle_for(system):
             "alpha": sc.options.alpha,
             "delta": sc.options.delta,
             "no_slip": sc.no_slip,
+            "subtract": sc.subtract_hydrostatic,
+            "rho_h": min(g.reference_density for g in system.groups),
+            "lid": 0.15,
         },
     )
 
@@ -102,11 +106,15 @@ def relative(a, b):
     return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
 
 
-@pytest.mark.parametrize("wall_model", ["free_slip", "no_slip"])
-def test_rates_and_wall_states_match_the_oracle(precision, wall_model):
+@pytest.mark.parametrize(
+    "wall_model, subtract", [("free_slip", False), ("no_slip", False), ("free_slip", True)]
+)
+def test_rates_and_wall_states_match_the_oracle(precision, wall_model, subtract):
     """Wall pressure, density and velocity; every fluid particle's acceleration and density
-    rate, on random particles of two liquids against walls of particles."""
-    system = random_system(np.random.default_rng(3), wall_model)
+    rate, on random particles of two liquids against walls of particles (and with the
+    hydrostatic pressure of the lighter liquid under the lid subtracted)."""
+    options = {"subtract_hydrostatic": True} if subtract else None
+    system = random_system(np.random.default_rng(3), wall_model, options=options)
     system.compute_density()  # pressures, volumes and the walls' states
     system.compute_acceleration()
     want = oracle_for(system)

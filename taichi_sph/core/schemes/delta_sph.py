@@ -67,6 +67,7 @@ class DeltaOptions(Strict):
     shifting_coefficient: number(gt=0, doc="A in dr = -A h |v| dt sum (...) grad W dx^2") = 2.0
     free_surface: number(gt=0, doc="div r below which a particle is at the free surface") = 1.5
     near_surface: number(gt=0, doc="div r below which its shift follows the surface") = 1.8
+    subtract_hydrostatic: Flag = False  # a tank filled to its lid only: see delta_terms
 
 
 @ti.data_oriented
@@ -74,7 +75,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     """The delta-SPH scheme (see the module text)."""
 
     name = "delta_sph"
-    static_flags = ("no_slip", "shifting", "several_liquids")
+    static_flags = ("no_slip", "shifting", "several_liquids", "subtract_hydrostatic")
     support_per_h = 2.0
     cells_per_support = 2
     default_h_per_dx = 1.5
@@ -92,7 +93,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         FieldSpec("vol", REAL, "V = m / rho (m^2); a wall particle's lattice area", "carry", "in"),
     )
     constant_names = ("delta", "alpha", "shift_coefficient", "w_dx", "wall_volume")
-    constant_names += ("fs", "near", "half_dt")
+    constant_names += ("fs", "near", "half_dt", "background_density", "lid")
 
     def __init__(self, groups, wall_model=None, options=None):
         super().__init__(groups, wall_model, options)
@@ -100,6 +101,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         self.measures_floor_force = True
         self.shifting = bool(self.options.shifting)
         self.several_liquids = len(groups) > 1
+        self.subtract_hydrostatic = bool(self.options.subtract_hydrostatic)
         self.sound_speeds: np.ndarray | None = None  # per group, set by prepare()
 
     # -- host side ---------------------------------------------------------------------------
@@ -155,6 +157,8 @@ class DeltaSPH(DeltaPairTerms, Scheme):
             "fs": o.free_surface,
             "near": o.near_surface,
             "half_dt": 0.0,  # set by each step
+            "background_density": min(g.reference_density for g in spec.groups),
+            "lid": spec.upper[1],
         }
 
     def _speeds(self, groups) -> np.ndarray:
@@ -203,25 +207,6 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         state.vol[i] = params.mass[state.group[i]] / state.rho[i]
 
     @ti.func
-    def shift_of(self, params: ti.template(), speed, acc, dt):
-        """The particle's shift from its speed and :meth:`force_term`'s sums: none at the
-        free surface (``div r`` below ``free_surface``), along the surface only within the
-        support of a surface particle or below ``near_surface``, the whole of it elsewhere."""
-        shift = ti.Vector.zero(float, 2)
-        if ti.static(self.shifting):
-            h = params.h[None]
-            scale = params.shift_coefficient[None] * h * speed * dt
-            shift = -scale * ti.Vector([acc[3], acc[4]])
-            colour = ti.Vector([acc[6], acc[7]])
-            div = acc[2]
-            if div < params.fs[None]:
-                shift = ti.Vector.zero(float, 2)
-            elif (acc[5] > 0 or div < params.near[None]) and colour.norm() > 0:
-                normal = -colour / colour.norm()
-                shift -= shift.dot(normal) * normal
-        return shift
-
-    @ti.func
     def density_phase(self, state: ti.template(), params: ti.template(), grid: ti.template(), n):
         """Fluid pressures (and volumes) from the densities, then the walls' state."""
         for i in range(n):
@@ -241,7 +226,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
                 acc = ti.Vector.zero(float, 10)
                 for_each_neighbour(grid, self, state, params, i, self.force_term, acc)
                 rho_a = ti.Vector([acc[0], acc[1]])
-                state.a[i] = rho_a / state.rho[i] + params.gravity[None]
+                state.a[i] = rho_a / state.rho[i] + self.body_force(params, state.rho[i])
 
     @ti.func
     def floor_force(self, state: ti.template(), params: ti.template(), grid: ti.template(), n):
@@ -281,7 +266,9 @@ class DeltaSPH(DeltaPairTerms, Scheme):
                 for_each_neighbour(grid, self, state.sorted, params, i, self.force_term, acc)
             carry_slot(state, i)
             if state.kind[i] != WALL:
-                a = ti.Vector([acc[0], acc[1]]) / state.rho[i] + params.gravity[None]
+                a = ti.Vector([acc[0], acc[1]]) / state.rho[i] + self.body_force(
+                    params, state.rho[i]
+                )
                 state.a[i] = a
                 state.v[i] += dt * a
                 state.div[i] = acc[2]

@@ -22,6 +22,50 @@ class DeltaPairTerms:
     static ``no_slip`` and ``shifting`` flags they read)."""
 
     @ti.func
+    def shift_of(self, params: ti.template(), speed, acc, dt):
+        """The particle's shift from its speed and :meth:`force_term`'s sums: none at the
+        free surface (``div r`` below ``free_surface``), along the surface only within the
+        support of a surface particle or below ``near_surface``, the whole of it elsewhere."""
+        shift = ti.Vector.zero(float, 2)
+        if ti.static(self.shifting):
+            h = params.h[None]
+            scale = params.shift_coefficient[None] * h * speed * dt
+            shift = -scale * ti.Vector([acc[3], acc[4]])
+            colour = ti.Vector([acc[6], acc[7]])
+            div = acc[2]
+            if div < params.fs[None]:
+                shift = ti.Vector.zero(float, 2)
+            elif (acc[5] > 0 or div < params.near[None]) and colour.norm() > 0:
+                normal = -colour / colour.norm()
+                shift -= shift.dot(normal) * normal
+        return shift
+
+    @ti.func
+    def background(self, params: ti.template(), x):
+        """With ``subtract_hydrostatic``, the hydrostatic pressure ``p_h = rho_h g . (x -
+        x_lid)`` of the lightest liquid (``rho_h``) under the tank's lid, else 0. The momentum
+        equation then takes ``p - p_h`` and the body force ``g (1 - rho_h / rho)``: the same
+        flow (``grad p_h = rho_h g``), but the pressure that a disordered particle cloud turns
+        into noise, ``(p_a + p_b) sum V_b grad W``, is that of the density differences rather
+        than of the whole depth (a lock-exchange current on the floor, at 50 times the
+        background pressure of its buoyancy, ran at half its speed). Only for a tank filled
+        to its lid: at a free surface ``p - p_h`` is not zero. Pressures stored and read
+        (probes, walls) stay ``p``; the floor force is then of ``p - p_h``."""
+        out = ti.cast(0.0, float)
+        if ti.static(self.subtract_hydrostatic):
+            lid = ti.Vector([x[0], params.lid[None]])
+            out = params.background_density[None] * params.gravity[None].dot(x - lid)
+        return out
+
+    @ti.func
+    def body_force(self, params: ti.template(), rho):
+        """Gravity, less the buoyancy of :meth:`background`'s pressure."""
+        g = params.gravity[None]
+        if ti.static(self.subtract_hydrostatic):
+            g *= 1.0 - params.background_density[None] / rho
+        return g
+
+    @ti.func
     def weight(self, r2, h):
         """Wendland C2."""
         return w_wendland(ti.sqrt(r2), h)
@@ -59,7 +103,10 @@ class DeltaPairTerms:
             grad = wf[1] * x_ij
             vol_j = state.vol[j]
             wall = state.kind[j] == WALL
-            s = -(state.p[i] + state.p[j]) * vol_j * grad
+            p_ij = state.p[i] + state.p[j]
+            if ti.static(self.subtract_hydrostatic):
+                p_ij -= self.background(params, state.x[i]) + self.background(params, state.x[j])
+            s = -p_ij * vol_j * grad
             viscous = not wall
             if ti.static(self.no_slip):
                 viscous = True
