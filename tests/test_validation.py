@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from taichi_sph.app.validation import hydrostatic, lobovsky, martin_moyce
+from taichi_sph.app.validation import hydrostatic, lobovsky, lock_exchange, martin_moyce
 from taichi_sph.app.validation.command import scheme_scene
 from taichi_sph.app.validation.measure import (
     column_height,
@@ -105,3 +105,17 @@ def test_lobovsky_coarse_impact_peak_and_energy(ti_f32):
     # the plateau lies about 50 % above the experiment's at every resolution and setting
     # tried (README, Validation); this pins where it is, so that a change to it is seen
     assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.886 seen
+
+
+def test_lock_exchange_coarse_fronts_run_at_one_speed(ti_f32):
+    """10 particles over the depth: the heavy current on the floor and the light one under the
+    lid run at the same speed (the rigid-lid release is symmetric), close to the theory's
+    half; without the hydrostatic subtraction the heavy one ran at half the light one's."""
+    scene = load_scene("lock_exchange", ["simulation.duration=5.0"])
+    result = lock_exchange.run_case(scene, [10], compare_walls=False)
+    run = result["runs"][0]
+    assert run["status"] == "completed" and run["particles"] == 800
+    heavy, light = run["froude"]["heavy"], run["froude"]["light"]
+    assert 0.33 <= heavy <= 0.52 and 0.33 <= light <= 0.52  # 0.38 and 0.39 seen over 6 s
+    assert abs(heavy - light) <= 0.04
+    assert np.all(np.diff(run["heavy_front"]) > -0.01)  # the fronts only advance

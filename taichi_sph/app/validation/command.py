@@ -12,7 +12,12 @@ from pathlib import Path
 
 from ..options import EXIT_BAD_INPUT, EXIT_OK, EXIT_UNSTABLE, add_arch_option, add_set_option, fail
 
-CASES = {"hydrostatic": "40", "lobovsky_2014": "40,60,80", "martin_moyce": "40,80"}
+CASES = {
+    "hydrostatic": "40",
+    "lobovsky_2014": "40,60,80",
+    "martin_moyce": "40,80",
+    "lock_exchange": "20,30,40",
+}
 """Validation cases (each a scene in ``configs/``) and their default resolutions."""
 CASE_SETTINGS = {"hydrostatic": ["simulation.duration=10.0"]}
 """Scene values a case sets before the command's own ``--set`` (the tank settles for 10 s)."""
@@ -87,7 +92,7 @@ def main(argv: list[str]) -> int:
     from ...core.runtime import RuntimeSetupError, init
     from ...scene.errors import ConfigError
     from ...scene.loading import load_scene
-    from . import hydrostatic, lobovsky, martin_moyce, report
+    from . import hydrostatic, lobovsky, lock_exchange, martin_moyce, report
 
     args = parser().parse_args(argv)
     cases = args.cases or list(CASES)
@@ -111,6 +116,7 @@ def main(argv: list[str]) -> int:
         "martin_moyce": martin_moyce.run_case,
         "hydrostatic": hydrostatic.run_case,
         "lobovsky_2014": lobovsky.run_case,
+        "lock_exchange": lock_exchange.run_case,
     }
     try:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -80,6 +80,19 @@ def plot(result: dict, path: Path) -> None:
         ax.set_title(f"Dam break, n² = {aspect:g}, {scheme}, wall model {walls}")
         ax.set_xlim(0, 3.5)
         ax.set_ylim(0, 5)
+    elif result["case"] == "lock_exchange":
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        T = np.linspace(0, max(max(r["T"]) for r in result["runs"]), 50)
+        ax.plot(T, 0.5 * T, "k--", lw=1, label="Benjamin (1968): F = 1/2")
+        for run in [*result["runs"], *result.get("wall_models", [])]:
+            H = run["depth"]
+            walls = "" if run in result["runs"] else f", walls: {run['wall_model']}"
+            label = f"{run['resolution']} across H{walls}: heavy (solid), light (dashed)"
+            (line,) = ax.plot(run["T"], np.asarray(run["heavy_front"]) / H, lw=1.4, label=label)
+            ax.plot(run["T"], np.asarray(run["light_front"]) / H, "--", color=line.get_color())
+        ax.set_xlabel("T = t sqrt(g'/H)")
+        ax.set_ylabel("front distance from the lock / H")
+        ax.set_title(f"Lock exchange, {scheme}")
     else:
         run = result["runs"][0]
         fig, ax = plt.subplots(figsize=(6, 4.5))
