@@ -7,7 +7,15 @@ from ...core.schemes import SCHEMES
 from ...scene.build import at_resolution, with_simulation
 from ...scene.schema import SceneConfig
 
-__all__ = ["Check", "at_resolution", "for_information", "other_wall_models", "run_resolutions"]
+__all__ = [
+    "Check",
+    "advance",
+    "at_resolution",
+    "for_information",
+    "other_wall_models",
+    "run_facts",
+    "run_resolutions",
+]
 
 
 @dataclass(frozen=True)
@@ -61,3 +69,26 @@ def for_information(run: dict, tag: str, count: int) -> list[Check]:
         )
         for c in run["checks"][:count]
     ]
+
+
+def run_facts(system, resolution: int, dt: float, steps: int, start: float, status: str) -> dict:
+    """What every case records of a run: resolution, particles, step, steps, wall time (since
+    ``start``, a ``time.perf_counter()``), status and wall model."""
+    import time
+
+    return {
+        "resolution": resolution,
+        "particles": system.n_particles,
+        "dt": dt,
+        "steps": steps,
+        "wall_time": time.perf_counter() - start,
+        "status": status,
+        "wall_model": system.wall_model,
+    }
+
+
+def advance(system, steps: int, dt: float, t: float) -> bool:
+    """``steps`` steps of ``dt`` from time ``t``; whether the system went unstable."""
+    for _ in range(steps):
+        system.step(dt)
+    return bool(system.instability(t + steps * dt))

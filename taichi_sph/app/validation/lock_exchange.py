@@ -15,7 +15,7 @@ import numpy as np
 
 from ...scene.build import build_system
 from ...scene.schema import SceneConfig
-from .checks import Check, at_resolution, for_information, run_resolutions
+from .checks import Check, advance, at_resolution, for_information, run_facts, run_resolutions
 
 SAMPLES_PER_SECOND = 10
 """Front measurements per simulated second."""
@@ -70,12 +70,9 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
     t, heavy, light = [], [], []
     status, start = "completed", time.perf_counter()
     while not t or t[-1] < scene.simulation.duration - 0.5 * steps * dt:
-        if t:
-            for _ in range(steps):
-                system.step(dt)
-            if system.instability(t[-1] + steps * dt):
-                status = "unstable"
-                break
+        if t and advance(system, steps, dt, t[-1]):
+            status = "unstable"
+            break
         x, group = system.positions(), system.group_ids()
         height = (x[:, 1] - floor) / depth
         t.append(len(t) * steps * dt)
@@ -85,13 +82,7 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
         light.append(_front(x, top, -setup["direction"], setup["lock"]))
     return {
         **setup,
-        "resolution": resolution,
-        "particles": system.n_particles,
-        "dt": dt,
-        "steps": (len(t) - 1) * steps,
-        "wall_time": time.perf_counter() - start,
-        "status": status,
-        "wall_model": system.wall_model,
+        **run_facts(system, resolution, dt, (len(t) - 1) * steps, start, status),
         "t": t,
         "heavy_front": heavy,
         "light_front": light,

@@ -6,7 +6,7 @@ import numpy as np
 
 from ...scene.build import build_system
 from ...scene.schema import SceneConfig
-from .checks import Check, at_resolution, for_information, run_resolutions
+from .checks import Check, advance, at_resolution, for_information, run_facts, run_resolutions
 from .measure import column_height, surge_front
 from .reference import MARTIN_MOYCE_ASPECT, MARTIN_MOYCE_N2, normalised_time, ritter_front
 
@@ -41,27 +41,18 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
     start = time.perf_counter()
     status = "completed"
     for k in range(samples + 1):
-        if k:
-            for _ in range(steps_per_sample):
-                system.step(dt)
-            if system.instability(t[-1] + steps_per_sample * dt):
-                status = "unstable"
-                break
+        if k and advance(system, steps_per_sample, dt, t[-1]):
+            status = "unstable"
+            break
         x, counts = system.positions(), system.neighbour_counts()
         t.append(k * steps_per_sample * dt)
         front.append(surge_front(x, counts, spacing, lower))
         height.append(column_height(x, counts, spacing, lower))
     return {
-        "resolution": resolution,
-        "particles": system.n_particles,
-        "dt": dt,
-        "steps": (len(t) - 1) * steps_per_sample,
-        "wall_time": time.perf_counter() - start,
-        "status": status,
+        **run_facts(system, resolution, dt, (len(t) - 1) * steps_per_sample, start, status),
         "a": a,
         "aspect": aspect,
         "gravity": g,
-        "wall_model": system.wall_model,
         "h_over_dx": system.smoothing_length / spacing,
         "t": t,
         "front": front,
