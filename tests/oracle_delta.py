@@ -56,7 +56,7 @@ def rates(state, params):
     wall = np.arange(len(X)) >= n
     bg = np.zeros(len(X))  # the subtracted hydrostatic pressure, rho_h g . (x - x_lid)
     if params.get("subtract"):
-        bg = params["rho_h"] * g[1] * (X[:, 1] - params["lid"])
+        bg = params["rho_h"] * ((X - [0.0, params["lid"]]) @ g)  # grad p_h = rho_h g
     acc = np.zeros((n, 2))
     drho = np.zeros(n)
     for i in range(n):

@@ -99,7 +99,19 @@ def choose_stepping(scene: SceneConfig, system: ParticleSystem) -> Stepping:
     if dt == "auto":
         steps = max(1, math.ceil(frame / system.stable_step().dt - 1e-9))
         return Stepping(frame / steps, steps)
-    return Stepping(float(dt), max(1, round(frame / float(dt))))
+    return Stepping(float(dt), _whole_steps(frame, float(dt)))
+
+
+def frame_interval(scene: SceneConfig) -> float:
+    """Seconds between two video frames as :func:`choose_stepping` will make them, known
+    without building the system: ``1 / fps``, or whole steps of an explicit ``dt``."""
+    frame = 1.0 / scene.render.fps
+    dt = scene.simulation.dt
+    return frame if dt == "auto" else float(dt) * _whole_steps(frame, float(dt))
+
+
+def _whole_steps(frame: float, dt: float) -> int:
+    return max(1, round(frame / dt))
 
 
 def frame_count(scene: SceneConfig, frames: int | None) -> int:

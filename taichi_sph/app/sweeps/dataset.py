@@ -58,41 +58,31 @@ def split_members(members: list[int], seed: int) -> dict[str, list[int]]:
     }
 
 
-def frame_interval(scene) -> float:
-    """Seconds between two saved frames of ``scene`` (see :func:`scene.build.choose_stepping`)."""
-    frame = 1.0 / scene.render.fps
-    dt = scene.simulation.dt
-    return frame if dt == "auto" else float(dt) * max(1, round(frame / float(dt)))
-
-
-def _scene_record(scene) -> dict:
-    from ...scene.build import frame_count
-
-    return {
-        "frame_interval": frame_interval(scene),
-        "frames": frame_count(scene, None),
-        "dx": scene.simulation.particle_spacing,
-        "bounds": [scene.domain.lower, scene.domain.upper],
-        "gravity": scene.simulation.gravity,
-    }
-
-
 def check_plan(spec) -> None:
     """Before a sweep with a dataset runs: enough members, long enough runs, and members that
     agree on what the dataset shares (members whose parameters are bad are left to fail)."""
+    from ...scene.build import frame_count, frame_interval
     from ...scene.errors import ConfigError
     from ...scene.loading import load_scene
 
     lb.members_needed(len(spec.members()))
-    records, scenes = {}, {}
+    records, first = {}, None
     for index, values in enumerate(spec.members()):
         try:
-            scenes[index] = load_scene(spec.scene, spec.overrides(values))
+            scene = load_scene(spec.scene, spec.overrides(values))
         except ConfigError:
             continue
-        records[index] = _scene_record(scenes[index])
+        first = first or scene
+        sim, domain = scene.simulation, scene.domain
+        records[index] = lb.shared_record(
+            frame_interval(scene),
+            frame_count(scene, None),
+            sim.particle_spacing,
+            domain.lower,
+            domain.upper,
+            sim.gravity,
+        )
     if records:
-        first = scenes[min(scenes)]
         frames = records[min(records)]["frames"]
         lb.frames_needed(frames, first.render.fps, first.simulation.duration)
         lb.check_shared(records)
@@ -132,14 +122,15 @@ def _member(folder: Path) -> dict:
     with np.load(folder / TRAJECTORY) as f:
         t = {k: f[k] for k in f.files}
     config = json.loads((folder / "config.json").read_text())
-    frames = t["position"].shape[0]
-    t["record"] = {
-        "frame_interval": float(t["dt"]) * int(t["steps_per_frame"]),
-        "frames": frames,
-        "dx": config["simulation"]["particle_spacing"],
-        "bounds": [config["domain"]["lower"], config["domain"]["upper"]],
-        "gravity": config["simulation"]["gravity"],
-    }
+    sim, domain = config["simulation"], config["domain"]
+    t["record"] = lb.shared_record(
+        float(t["dt"]) * int(t["steps_per_frame"]),
+        t["position"].shape[0],
+        sim["particle_spacing"],
+        domain["lower"],
+        domain["upper"],
+        sim["gravity"],
+    )
     t["config"] = config
     return t
 

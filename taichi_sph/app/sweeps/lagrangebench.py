@@ -80,12 +80,22 @@ def members_needed(count: int) -> None:
         )
 
 
+def shared_record(frame_interval: float, frames: int, dx: float, lower, upper, gravity) -> dict:
+    """What one dataset holds once, of one member (compared by :func:`check_shared`)."""
+    return {
+        "frame_interval": frame_interval,
+        "frames": frames,
+        "dx": dx,
+        "bounds": [list(lower), list(upper)],
+        "gravity": list(gravity),
+    }
+
+
 def check_shared(records: dict[int, dict]) -> None:
-    """Refuse members that differ in what a dataset holds once (``records``: member ->
-    ``frame_interval``, ``frames``, ``dx``, ``bounds``, ``gravity``), naming the keys."""
+    """Refuse members whose :func:`shared_record` differ, naming the keys."""
     first = min(records)
     differ = []
-    for key in ("frame_interval", "frames", "dx", "bounds", "gravity"):
+    for key in records[first]:
         ref = np.asarray(records[first][key], dtype=np.float64)
         for m, record in records.items():
             value = np.asarray(record[key], dtype=np.float64)

@@ -24,6 +24,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
+from ...outputs.jsonio import atomic_write
 from .engines import interrupted, worker_died
 from .member import read_started, run_member
 
@@ -58,9 +59,7 @@ def receive(folder: Path, reply: dict) -> dict:
     for name in sorted(files, key=lambda n: n == "result.json"):
         target = folder / name
         target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_name(target.name + ".part")
-        partial.write_bytes(files[name])
-        partial.replace(target)
+        atomic_write(target, lambda f, data=files[name]: f.write(data))
     return reply["result"]
 
 
@@ -81,8 +80,8 @@ def run_ray(
     (out / TOKEN).write_text(token)
     started_here = not ray.is_initialized()
     if started_here:
-        env = {"env_vars": {"PYTHONPATH": _python_path()}}
         if address == "local":
+            env = {"env_vars": {"PYTHONPATH": _python_path()}}
             ray.init(
                 num_cpus=workers, include_dashboard=False, log_to_driver=False, runtime_env=env
             )
@@ -92,7 +91,6 @@ def run_ray(
         remote = ray.remote(num_cpus=1, max_retries=0, max_calls=1)(run_on_node)
         refs = {remote.remote(task, token): task for task in tasks}
         pending = list(refs)
-
         try:
             while pending:
                 running(min(workers, len(pending)))

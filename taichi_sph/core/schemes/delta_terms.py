@@ -43,7 +43,9 @@ class DeltaPairTerms:
     @ti.func
     def background(self, params: ti.template(), x):
         """With ``subtract_hydrostatic``, the hydrostatic pressure ``p_h = rho_h g . (x -
-        x_lid)`` of the lightest liquid (``rho_h``) under the tank's lid, else 0. The momentum
+        x_lid)`` of the lightest liquid (``rho_h``) under the tank's lid (``x_lid = (0,
+        y_lid)``: a fixed point, so that ``grad p_h = rho_h g`` whatever the direction of
+        gravity), else 0. The momentum
         equation then takes ``p - p_h`` and the body force ``g (1 - rho_h / rho)``: the same
         flow (``grad p_h = rho_h g``), but the pressure that a disordered particle cloud turns
         into noise, ``(p_a + p_b) sum V_b grad W``, is that of the density differences rather
@@ -53,7 +55,7 @@ class DeltaPairTerms:
         (probes, walls) stay ``p``; the floor force is then of ``p - p_h``."""
         out = ti.cast(0.0, float)
         if ti.static(self.subtract_hydrostatic):
-            lid = ti.Vector([x[0], params.lid[None]])
+            lid = ti.Vector([0.0, params.lid[None]])
             out = params.background_density[None] * params.gravity[None].dot(x - lid)
         return out
 
