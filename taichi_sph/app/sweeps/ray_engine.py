@@ -82,8 +82,12 @@ def run_ray(
     if started_here:
         if address == "local":
             env = {"env_vars": {"PYTHONPATH": _python_path()}}
-            ray.init(
-                num_cpus=workers, include_dashboard=False, log_to_driver=False, runtime_env=env
+            ray.init(  # address="local": its own instance, even with a cluster on this machine
+                address="local",
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env=env,
             )
         else:
             ray.init(address=address, log_to_driver=False)
