@@ -160,6 +160,22 @@ def liquid_depths(x: np.ndarray, group: np.ndarray, n_groups: int, gravity, dx: 
     return out
 
 
+def sound_speeds(spec, x: np.ndarray, group: np.ndarray, factor: float) -> np.ndarray:
+    """Each liquid's ``c0``: its ``sound_speed``, or ``factor sqrt(|g| H)`` with ``H`` its
+    initial depth (:func:`liquid_depths`)."""
+    gravity = float(np.linalg.norm(spec.gravity))
+    depths = liquid_depths(x, group, len(spec.groups), spec.gravity, spec.spacing)
+    speeds = []
+    for g, depth in zip(spec.groups, depths, strict=True):
+        if g.sound_speed is not None:
+            speeds.append(g.sound_speed)
+        elif gravity > 0 and np.isfinite(depth):
+            speeds.append(factor * math.sqrt(gravity * depth))
+        else:
+            raise ValueError(f"delta_sph: liquid {g.name!r} needs a sound_speed")
+    return np.array(speeds)
+
+
 def hydrostatic_density(x, group, rho0, c0, gravity, dx: float, obstacles=()) -> np.ndarray:
     """The density (M,) at which each fluid particle carries the weight above it: in each
     column one spacing wide across gravity, from the top down, ``p = sum rho0_k |g| dx`` over

@@ -115,17 +115,8 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         """Each liquid's sound speed from its initial depth (where it sets none), and whether
         the pairs must look past obstacles (:mod:`taichi_sph.core.sight`)."""
         self.obstacle_walls = bool(spec.obstacles)
-        gravity = np.linalg.norm(spec.gravity)
-        depths = delta_setup.liquid_depths(x, group, len(spec.groups), spec.gravity, spec.spacing)
-        speeds = []
-        for g, depth in zip(spec.groups, depths, strict=True):
-            if g.sound_speed is not None:
-                speeds.append(g.sound_speed)
-            elif gravity > 0 and np.isfinite(depth):
-                speeds.append(self.options.sound_speed_factor * math.sqrt(gravity * depth))
-            else:
-                raise ValueError(f"delta_sph: liquid {g.name!r} needs a sound_speed")
-        self.sound_speeds = np.array(speeds)
+        factor = self.options.sound_speed_factor
+        self.sound_speeds = delta_setup.sound_speeds(spec, x, group, factor)
 
     def wall_particles(self, spec) -> np.ndarray:
         return delta_setup.all_walls(spec, self.support_per_h * spec.h)[0]
@@ -256,8 +247,9 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         so that density and velocity, which drive each other, stay in step): the walls'
         state; each fluid particle's acceleration and kick (every particle carried back to
         its own fields); then, with the kicked velocities, each fluid particle's density
-        rate, drift and shift, and its collision with the obstacles and the box (the safety
-        net); every particle counted for the next sort."""
+        rate, drift and shift; then (a collision changes a velocity the rates read) its
+        collision with the obstacles and the box (the safety net); every particle counted for
+        the next sort."""
         params.half_dt[None] = 0.5 * dt
         self.mark_near(state.sorted, params, n)
         for i in range(n):
@@ -294,7 +286,10 @@ class DeltaSPH(DeltaPairTerms, Scheme):
                 state.x[i] += dt * state.v[i] + state.shift[i]
                 self.advance_solute(state, params, i, dt)
                 self.set_pressure(state, params, i)
-                settle_one(state, params, grid, obstacles, i, dt, restitution)
             else:
                 self.advance_solute(state, params, i, dt)
+        for i in range(n):  # after every rate: a collision changes a velocity they read
+            if state.kind[i] != WALL:
+                settle_one(state, params, grid, obstacles, i, dt, restitution)
+            else:
                 count_one(grid, state, i)
