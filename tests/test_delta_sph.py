@@ -187,9 +187,9 @@ def test_rates_and_wall_states_match_the_oracle(
     hydrostatic pressure of the lighter liquid under the lid subtracted; with obstacles of
     wall particles, which no pair sees through; with the renormalised diffusion, for one
     liquid, whose density gradient takes the walls in, and for two)."""
-    options = {"subtract_hydrostatic": True} if subtract else {}
-    if renormalised:
-        options["diffusion"] = "renormalised"
+    options = {"diffusion": "renormalised" if renormalised else "hydrostatic"}
+    if subtract:
+        options["subtract_hydrostatic"] = True
     rng = np.random.default_rng(3)
     system = random_system(rng, wall_model, n_groups, options=options, obstacles=obstacles)
     system.compute_density()  # pressures, volumes and the walls' states
