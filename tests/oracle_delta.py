@@ -86,8 +86,9 @@ def rates(state, params):
 
     ``state``: fluid ``x, v, rho, group`` and walls ``xw``; ``params``: ``mass, rho0, c0, mu``
     per group, ``g, h, dx, alpha, delta, no_slip``, ``renormalised`` (the diffusion's
-    ``psi`` from renormalised density gradients) and, for the hydrostatic subtraction,
-    ``subtract, rho_h, lid``."""
+    ``psi`` from renormalised density gradients), ``cut`` (with it, only in the pairs where
+    either particle's ``div r``, ``state["div"]``, is below ``cut``) and, for the hydrostatic
+    subtraction, ``subtract, rho_h, lid``."""
     x, v, rho, grp = state["x"], state["v"], state["rho"], state["group"]
     m, rho0, c0, mu = params["mass"], params["rho0"], params["c0"], params["mu"]
     g, h, dx = np.asarray(params["g"]), params["h"], params["dx"]
@@ -129,6 +130,7 @@ def rates(state, params):
                 G[i] = np.linalg.solve(L, slope)
     acc = np.zeros((n, 2))
     drho = np.zeros(n)
+    div = np.array([-np.sum(VOL[near] * F[near] * r2[near]) for _, r2, F, near in neighbours])
     for i, (d, r2, F, near) in enumerate(neighbours):
         s = np.zeros(2)
         for j in np.nonzero(near)[0]:
@@ -148,11 +150,14 @@ def rates(state, params):
             rho_j = RHO[j] if own or len(m) == 1 else rho[i]  # several liquids: by volume
             drho[i] += F[j] * rho_j * VOL[j] * (vij @ d[j])
             if not wall[j] and grp[j] == grp[i]:
-                if params.get("renormalised"):  # less the linear part of the field
+                cut = params.get("cut")
+                if cut is not None:  # renormalised only where a support is cut
+                    cut = bool(min(state["div"][i], state["div"][j]) < cut)
+                if params.get("renormalised") and cut is not False:  # less the linear part
                     psi = 2.0 * (rho[i] - rho[j]) - (G[i] + G[j]) @ d[j]
                 else:  # less the hydrostatic difference
                     hydro = rho0[grp[i]] / c0[grp[i]] ** 2 * (g @ d[j])
                     psi = 2.0 * ((rho[i] - rho[j]) - hydro)
                 drho[i] += F[j] * params["delta"] * h * c0[grp[i]] * VOL[j] * psi
         acc[i] = s / rho[i] + g * (1.0 - params["rho_h"] / rho[i] if params.get("subtract") else 1)
-    return {"a": acc, "drho": drho, "p": p, "pw": pw, "rhow": rhow, "vw": vw}
+    return {"a": acc, "drho": drho, "p": p, "pw": pw, "rhow": rhow, "vw": vw, "div": div}

@@ -98,6 +98,7 @@ def oracle_for(system, sight=True, renormalised=None):
             "group": system.group_ids(),
             "xw": walls["x"].astype(np.float64),
             "face": walls["face"].astype(np.float64),
+            "div": system.restorable()["div"][: system.n_particles].astype(np.float64),
         },
         {
             "mass": system.particle_masses,
@@ -112,11 +113,21 @@ def oracle_for(system, sight=True, renormalised=None):
             "no_slip": sc.no_slip,
             "subtract": sc.subtract_hydrostatic,
             "renormalised": sc.renormalised if renormalised is None else renormalised,
+            "cut": sc.options.cut_support if sc.cut and renormalised is None else None,
             "rho_h": min(g.reference_density for g in system.groups),
             "lid": 0.15,
             "obstacles": obstacles,
         },
     )
+
+
+def with_divergence(system):
+    """``system`` with every particle's ``div r`` (which a step keeps for the next one's
+    pairs) the oracle's, so that the cut supports are those of its particles."""
+    saved = system.restorable()
+    saved["div"][: system.n_particles] = oracle_for(system)["div"]
+    system.restore(saved)
+    return system
 
 
 def relative(a, b):
@@ -135,7 +146,11 @@ def test_renormalised_diffusion_vanishes_on_a_linear_density_field_to_the_free_s
     hydrostatic profile: tilted, and steeper), the renormalised diffusion's rate is zero at
     every particle two supports or more from the walls (whose densities are the fluid's
     extrapolated pressure, not the field), the free-surface row included (its ``L`` corrects
-    the cut support), while the hydrostatic one's is not."""
+    the cut support), while the hydrostatic one's is not. The hydrostatic ``psi`` with the
+    renormalised one in the pairs where the surface cuts a support (``div r`` below 1.9: the
+    top two rows) is zero there, but not consistent: the third and fourth rows, whose pairs
+    are part of each kind, take the surface's rates instead (a known limit of a pair-by-pair
+    switch, pinned here so that a change to it is seen)."""
 
     def rates(diffusion):
         system = ParticleSystem(
@@ -155,45 +170,59 @@ def test_renormalised_diffusion_vanishes_on_a_linear_density_field_to_the_free_s
         xi = saved["positions"]
         saved["rho"] = 1000.0 * (1.0 + 0.02 * xi[:, 0] / 0.2 - 0.03 * xi[:, 1] / 0.1)
         system.restore(saved)
+        if diffusion == "surface_renormalised":
+            with_divergence(system)  # the top two rows' supports are cut
         system.compute_acceleration()  # the renormalised gradients
         inner = (x[:, 0] > 4 * H) & (x[:, 0] < 0.2 - 4 * H) & (x[:, 1] > 4 * H)
         surface = inner & (x[:, 1] > 0.09)
-        return density_rates(system), inner, surface
+        return density_rates(system), inner, surface, x[:, 1]
 
-    plain, inner, surface = rates("hydrostatic")
-    renormalised, _, _ = rates("renormalised")
+    plain, inner, surface, y = rates("hydrostatic")
+    renormalised, _, _, _ = rates("renormalised")
+    cut, _, _, _ = rates("surface_renormalised")
     scale = np.max(np.abs(plain[inner]))
     assert scale > 1.0  # kg/m^3/s: the hydrostatic diffusion acts on this field
     assert np.max(np.abs(renormalised[inner])) < 1e-9 * scale
     assert surface.sum() == 8 and np.max(np.abs(plain[surface])) > 0.1 * scale
+    top_two = inner & (y > 0.08)
+    next_two = inner & (y > 0.06) & (y < 0.08)
+    assert np.max(np.abs(cut[top_two])) < 1e-9 * scale  # 1.8e-11 and 2.9e-11 of 358 seen
+    assert np.max(np.abs(cut[next_two])) > 0.5 * scale  # 356 and 63 (the top two's 358, 63)
 
 
 @pytest.mark.parametrize(
-    "wall_model, subtract, obstacles, renormalised, n_groups",
+    "wall_model, subtract, obstacles, diffusion, n_groups",
     [
-        ("free_slip", False, (), False, 2),
-        ("no_slip", False, (), False, 2),
-        ("free_slip", True, (), False, 2),
-        ("no_slip", False, OBSTACLES, False, 2),
-        ("free_slip", False, (), True, 1),
-        ("no_slip", False, (), True, 2),
+        ("free_slip", False, (), "hydrostatic", 2),
+        ("no_slip", False, (), "hydrostatic", 2),
+        ("free_slip", True, (), "hydrostatic", 2),
+        ("no_slip", False, OBSTACLES, "hydrostatic", 2),
+        ("free_slip", False, (), "renormalised", 1),
+        ("no_slip", False, (), "renormalised", 2),
+        ("free_slip", False, (), "surface_renormalised", 2),
     ],
 )
 def test_rates_and_wall_states_match_the_oracle(
-    precision, wall_model, subtract, obstacles, renormalised, n_groups
+    precision, wall_model, subtract, obstacles, diffusion, n_groups
 ):
     """Wall pressure, density and velocity; every fluid particle's acceleration and density
     rate, on random particles of two liquids against walls of particles (and with the
     hydrostatic pressure of the lighter liquid under the lid subtracted; with obstacles of
     wall particles, which no pair sees through; with the renormalised diffusion, for one
-    liquid, whose density gradient takes the walls in, and for two)."""
-    options = {"diffusion": "renormalised" if renormalised else "hydrostatic"}
-    if subtract:
-        options["subtract_hydrostatic"] = True
+    liquid, whose density gradient takes the walls in, and for two; with it only in the
+    pairs where the free surface cuts a support, for two)."""
+    options = {"subtract_hydrostatic": True} if subtract else {}
+    options["diffusion"] = diffusion
+    renormalised = diffusion != "hydrostatic"
     rng = np.random.default_rng(3)
     system = random_system(rng, wall_model, n_groups, options=options, obstacles=obstacles)
     system.compute_density()  # pressures, volumes and the walls' states
     system.compute_acceleration()
+    if system.scheme.cut:
+        with_divergence(system).compute_density()
+        system.compute_acceleration()
+        cut = oracle_for(system)["div"] < system.scheme.options.cut_support
+        assert 0 < cut.sum() < 0.5 * len(cut)  # the block's top rows and its loose edges
     want = oracle_for(system)
     walls = system.read.walls()
     tol = TOLERANCE[precision]
@@ -209,6 +238,9 @@ def test_rates_and_wall_states_match_the_oracle(
     if renormalised:  # the renormalised psi matters: the hydrostatic one's rates differ
         plain = oracle_for(system, renormalised=False)
         assert relative(density_rates(system), plain["drho"]) > 0.01
+    if system.scheme.cut:  # and so does the cut: renormalised everywhere differs
+        everywhere = oracle_for(system, renormalised=True)
+        assert relative(density_rates(system), everywhere["drho"]) > 0.01
     if obstacles:  # the sight rules matter here: without them the rates differ
         blind = oracle_for(system, sight=False)
         assert relative(system.accelerations(), blind["a"]) > 0.05

@@ -37,9 +37,14 @@ class DeltaOptions(Strict):
     diffusion: choice(
         "hydrostatic",
         "renormalised",
-        doc="psi of the density diffusion: the hydrostatic difference subtracted, or the "
-        "renormalised density gradients' (see delta_sph)",
+        "surface_renormalised",
+        doc="psi of the density diffusion: the hydrostatic difference subtracted, the "
+        "renormalised density gradients', or the first in a full support and the second in a "
+        "pair either of whose supports the free surface cuts (see delta_sph)",
     ) = "hydrostatic"
+    cut_support: number(
+        gt=0, doc="div r below which the free surface cuts a particle's support (2 in the bulk)"
+    ) = 1.9
     shift_density: choice(
         "taylor",
         "continuity",

@@ -12,7 +12,9 @@ With the Wendland C2 function ``W`` (support ``2h``, :mod:`taichi_sph.core.wendl
 
   between fluid particles of one liquid; or (``diffusion = "renormalised"``, Antuono et al.
   2010) ``psi_ab = [2 (rho_a - rho_b) - (<grad rho>_a^L + <grad rho>_b^L) . x_ab] x_ab /
-  |x_ab|^2``, with the renormalised density gradients of :mod:`.delta_gradients`;
+  |x_ab|^2``, with the renormalised density gradients of :mod:`.delta_gradients`; or
+  (``"surface_renormalised"``) the second where the free surface cuts the support of ``a``
+  or ``b`` (``div r`` below ``cut_support``), the first elsewhere;
 - momentum with the full pressure gradient, the liquid's viscosity (Morris, Fox & Zhu 1997)
   and an artificial viscosity (Monaghan; Marrone et al. 2011)::
 
@@ -70,7 +72,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
 
     name = "delta_sph"
     static_flags = ("no_slip", "shifting", "several_liquids", "subtract_hydrostatic")
-    static_flags += ("obstacle_walls", "renormalised", "taylor_shift", "moving_shift")
+    static_flags += ("obstacle_walls", "renormalised", "taylor_shift", "moving_shift", "cut")
     support_per_h = 2.0
     cells_per_support = 2
     default_h_per_dx = 1.5
@@ -91,7 +93,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         FieldSpec("grad_rho", VECTOR, "renormalised density gradient (kg/m^3)"),
     )
     constant_names = ("delta", "alpha", "shift_coefficient", "w_dx", "wall_volume")
-    constant_names += ("fs", "near", "half_dt", "background_density", "lid")
+    constant_names += ("fs", "near", "cut_div", "half_dt", "background_density", "lid")
 
     def __init__(self, groups, wall_model=None, options=None):
         super().__init__(groups, wall_model, options)
@@ -100,7 +102,8 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         self.shifting = bool(self.options.shifting)
         self.several_liquids = len(groups) > 1
         self.subtract_hydrostatic = bool(self.options.subtract_hydrostatic)
-        self.renormalised = self.options.diffusion == "renormalised"
+        self.renormalised = self.options.diffusion in ("renormalised", "surface_renormalised")
+        self.cut = self.options.diffusion == "surface_renormalised"  # only in cut supports
         moving = self.options.shift_density == "continuity"  # dr in the continuity's motion
         self.moving_shift = self.shifting and moving
         self.taylor_shift = self.shifting and not moving  # rho += dr . grad rho
@@ -145,6 +148,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
             "wall_volume": spec.spacing**2,
             "fs": o.free_surface,
             "near": o.near_surface,
+            "cut_div": o.cut_support,
             "half_dt": 0.0,  # set by each step
             "background_density": min(g.reference_density for g in spec.groups),
             "lid": spec.upper[1],

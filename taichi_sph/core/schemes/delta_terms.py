@@ -245,14 +245,14 @@ class DeltaPairTerms(DeltaGradients):
             if fluid and state.group[j] == gi:  # density diffusion, within one liquid
                 c0 = params.c0[gi]
                 jump = state.rho[i] - state.rho[j] - gap  # of the excesses over the references
-                diff = ti.cast(0.0, float)
+                hydro = params.reference_density[gi] / (c0 * c0) * params.gravity[None].dot(half)
+                diff = 2.0 * (jump - hydro)  # less the hydrostatic difference
                 if ti.static(self.renormalised):  # less the linear part of the field
-                    diff = 2.0 * jump - (state.grad_rho[i] + state.grad_rho[j]).dot(half)
-                else:  # less the hydrostatic difference
-                    hydro = (
-                        params.reference_density[gi] / (c0 * c0) * params.gravity[None].dot(half)
-                    )
-                    diff = 2.0 * (jump - hydro)
+                    cut = True
+                    if ti.static(self.cut):  # only where the free surface cuts a support
+                        cut = min(state.div[i], state.div[j]) < params.cut_div[None]
+                    if cut:
+                        diff = 2.0 * jump - (state.grad_rho[i] + state.grad_rho[j]).dot(half)
                 rate += params.delta[None] * h * c0 * vol_j * diff
             acc += f * rate
 
