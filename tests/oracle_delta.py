@@ -150,10 +150,10 @@ def rates(state, params):
             rho_j = RHO[j] if own or len(m) == 1 else rho[i]  # several liquids: by volume
             drho[i] += F[j] * rho_j * VOL[j] * (vij @ d[j])
             if not wall[j] and grp[j] == grp[i]:
-                cut = params.get("cut")
-                if cut is not None:  # renormalised only where a support is cut
-                    cut = bool(min(state["div"][i], state["div"][j]) < cut)
-                if params.get("renormalised") and cut is not False:  # less the linear part
+                renormalised = params.get("renormalised")
+                if renormalised and params.get("cut") is not None:  # only in cut supports
+                    renormalised = min(state["div"][i], state["div"][j]) < params["cut"]
+                if renormalised:  # less the linear part of the field
                     psi = 2.0 * (rho[i] - rho[j]) - (G[i] + G[j]) @ d[j]
                 else:  # less the hydrostatic difference
                     hydro = rho0[grp[i]] / c0[grp[i]] ** 2 * (g @ d[j])
