@@ -41,7 +41,7 @@ class DeltaOptions(Strict):
         doc="psi of the density diffusion: the hydrostatic difference subtracted, the "
         "renormalised density gradients', or the first in a full support and the second in a "
         "pair either of whose supports the free surface cuts (see delta_sph)",
-    ) = "hydrostatic"
+    ) = "surface_renormalised"
     cut_support: number(
         gt=0, doc="div r below which the free surface cuts a particle's support (2 in the bulk)"
     ) = 1.9

@@ -3,18 +3,18 @@
 With the Wendland C2 function ``W`` (support ``2h``, :mod:`taichi_sph.core.wendland`),
 ``x_ab = x_a - x_b``, ``v_ab = v_a - v_b``, ``V_b = m_b / rho_b``, for a fluid particle ``a``:
 
-- continuity with density diffusion (Molteni & Colagrossi 2009; Antuono et al. 2010) whose
-  ``psi`` subtracts the hydrostatic density difference (Fourtakas et al. 2019), so that a tank
-  at rest stays at rest::
+- continuity with density diffusion (Molteni & Colagrossi 2009; Antuono et al. 2010)::
 
       drho_a/dt = sum_b m_b v_ab . grad W_ab + delta h c0 sum_b V_b psi_ab . grad W_ab
       psi_ab = 2 [(rho_a - rho_b) - rho0 g . x_ab / c0^2] x_ab / |x_ab|^2
 
-  between fluid particles of one liquid; or (``diffusion = "renormalised"``, Antuono et al.
-  2010) ``psi_ab = [2 (rho_a - rho_b) - (<grad rho>_a^L + <grad rho>_b^L) . x_ab] x_ab /
-  |x_ab|^2``, with the renormalised density gradients of :mod:`.delta_gradients`; or
-  (``"surface_renormalised"``) the second where the free surface cuts the support of ``a``
-  or ``b`` (``div r`` below ``cut_support``), the first elsewhere;
+  between fluid particles of one liquid, ``psi`` subtracting the hydrostatic difference
+  (Fourtakas et al. 2019; ``diffusion = "hydrostatic"``); or (``"renormalised"``, Antuono et
+  al. 2010) ``psi_ab = [2 (rho_a - rho_b) - (<grad rho>_a^L + <grad rho>_b^L) . x_ab] x_ab /
+  |x_ab|^2``, the renormalised density gradients of :mod:`.delta_gradients`; or
+  (``"surface_renormalised"``, the default) the second where the free surface cuts the
+  support of ``a`` or ``b`` (``div r`` below ``cut_support``), where the first pumps density
+  into the top rows, and the first, which damps long pressure waves, elsewhere (README);
 - momentum with the full pressure gradient, the liquid's viscosity (Morris, Fox & Zhu 1997)
   and an artificial viscosity (Monaghan; Marrone et al. 2011)::
 
