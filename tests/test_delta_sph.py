@@ -221,9 +221,10 @@ def test_rates_and_wall_states_match_the_oracle(
     if system.scheme.cut:
         with_divergence(system).compute_density()
         system.compute_acceleration()
-        cut = oracle_for(system)["div"] < system.scheme.options.cut_support
-        assert 0 < cut.sum() < 0.5 * len(cut)  # the block's top rows and its loose edges
     want = oracle_for(system)
+    if system.scheme.cut:
+        cut = want["div"] < system.scheme.options.cut_support
+        assert 0 < cut.sum() < 0.5 * len(cut)  # the block's top rows and its loose edges
     walls = system.read.walls()
     tol = TOLERANCE[precision]
     assert relative(walls["p"], want["pw"]) < tol
