@@ -107,13 +107,27 @@ def test_lobovsky_coarse_impact_peak_and_energy(ti_f32):
     run = lobovsky.run_case(load_scene("lobovsky_2014"), [COARSE], compare_walls=False)["runs"][0]
     assert run["status"] == "completed"
     assert abs(run["sim_impact"] - run["exp_impact"]) <= 0.08  # 0.026 seen
-    assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.09 seen
+    assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.03 seen
     assert run["energy_rise"] <= 0.005  # 0.0016 seen
     # the plateau lies about 50 % above the experiment's at every resolution and setting
     # tried, where converged 2D computations put it (README, Validation); this pins where it
     # is, so that a change to it is seen
     assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.862 seen
     assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15
+
+
+def test_the_experiments_figures_are_the_issues():
+    """The experiment's median gives the impact time and second-peak time that the case's
+    tolerances were set against (2.46 and 6.12), its plateau the band's centre (0.59)."""
+    ref = lobovsky_s2()
+    exp = lobovsky.figures(ref[:, 0], ref[:, 2], smoothing=None)
+    assert exp["impact"] == pytest.approx(2.46, abs=0.01)
+    assert exp["second_peak_time"] == pytest.approx(6.12, abs=0.01)
+    assert exp["plateau"] == pytest.approx(0.59, abs=0.005)
+    # smoothed as a simulation's curve is, the median's second peak would move to 6.25
+    assert lobovsky.figures(ref[:, 0], ref[:, 2])["second_peak_time"] == pytest.approx(
+        6.25, abs=0.01
+    )
 
 
 def test_the_2d_computation_of_sensor_2_is_read_with_its_plateau():

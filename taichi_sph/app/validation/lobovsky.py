@@ -4,9 +4,11 @@ experiment's 2.5-97.5 % band (:func:`~taichi_sph.app.validation.reference.lobovs
 With ``T = t sqrt(g / H)`` and ``P = p / (rho0 g H)``, the figures compared are those of the
 issue that set the case: the impact time (``P`` first above :data:`IMPACT_LEVEL`), the mean of
 ``P`` over :data:`PLATEAU_RANGE` (against the band's own means there), the time of the second
-peak (the largest ``P`` over :data:`SECOND_PEAK_RANGE` of both curves, each smoothed by a
-running mean :data:`SMOOTHING` wide, since a single sample of a 2D impact is noise), and the
-fraction of the samples over :data:`BAND_RANGE` inside the band. The first peak is reported.
+peak (the largest ``P`` over :data:`SECOND_PEAK_RANGE`), and the fraction of the samples over
+:data:`BAND_RANGE` inside the band. The first peak is reported. The experiment's figures are
+those of its median as it stands, the issue's (impact 2.46, second peak 6.12); the
+simulation's second peak is located on its curve smoothed by a running mean
+:data:`SMOOTHING` wide, since a single sample of a 2D impact is noise.
 Every sensor of the scene is recorded (S1-S4 in the built-in scene).
 
 The plateau is also compared with a converged 2D computation of the same geometry
@@ -116,12 +118,14 @@ def running_mean(T: np.ndarray, P: np.ndarray, width: float) -> np.ndarray:
     return np.convolve(P, np.ones(n) / n, mode="same")
 
 
-def figures(T: np.ndarray, P: np.ndarray) -> dict:
-    """The compared figures of one ``P(T)`` curve (simulation or the experiment's median)."""
+def figures(T: np.ndarray, P: np.ndarray, smoothing: float | None = SMOOTHING) -> dict:
+    """The compared figures of one ``P(T)`` curve: a simulation's, whose second peak is taken
+    on its running mean ``smoothing`` wide, or (``smoothing=None``) the experiment's median,
+    whose second peak is its own largest sample there."""
     wet = np.nonzero(P > IMPACT_LEVEL)[0]
     impact = float(T[wet[0]]) if wet.size else float("inf")
     plateau = within(T, PLATEAU_RANGE)
-    smooth = running_mean(T, P, SMOOTHING)
+    smooth = P if smoothing is None else running_mean(T, P, smoothing)
     late = within(T, SECOND_PEAK_RANGE)
     early = within(T, FIRST_PEAK_RANGE)
     return {
@@ -136,7 +140,7 @@ def evaluate(run: dict) -> dict:
     """The figures against the experiment's."""
     ref = lobovsky_s2()
     T, P = np.asarray(run["T"]), np.asarray(run["P"][SENSOR])
-    sim, exp = figures(T, P), figures(ref[:, 0], ref[:, 2])
+    sim, exp = figures(T, P), figures(ref[:, 0], ref[:, 2], smoothing=None)
     plateau = within(ref[:, 0], PLATEAU_RANGE)
     low, high = ref[plateau, 1].mean(), ref[plateau, 3].mean()
     two_d = two_d_s2()
