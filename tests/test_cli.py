@@ -233,6 +233,34 @@ def test_validate_writes_report_plot_and_fails_on_missed_tolerance(tmp_path, cap
     assert "floor force vs weight" in table and "FAIL" in table and "info" in table
 
 
+def test_validate_interrupted_keeps_the_runs_it_finished(tmp_path, capsys, monkeypatch):
+    """Ctrl-C during the second case run: exit 130, the first run's figures in report.json and
+    in the table, and one line naming where it stopped."""
+    start("f32")
+    real = hydrostatic.run_case
+    calls = []
+
+    def run_case(scene, levels, compare_walls=True):
+        calls.append(scene.simulation.scheme)
+        if len(calls) == 2:
+            signal.raise_signal(signal.SIGINT)  # as Ctrl-C arrives between two kernels
+        return real(scene, levels, compare_walls)
+
+    monkeypatch.setattr(hydrostatic, "run_case", run_case)
+    before = signal.getsignal(signal.SIGINT)
+    out = tmp_path / "v"
+    args = ["validate", "hydrostatic", "--resolution", "6", "--out", str(out)]
+    code = cli.main([*args, "--set", "simulation.duration=0.05", "--arch", runtime.default_arch()])
+    assert code == cli.EXIT_INTERRUPTED and calls == ["delta_sph", "muller2003"]
+    report = json.loads((out / "report.json").read_text())
+    assert [(c["case"], c["scheme"]) for c in report["cases"]] == [("hydrostatic", "delta_sph")]
+    captured = capsys.readouterr()
+    assert "floor force vs weight" in captured.out
+    assert "interrupted by Ctrl-C during hydrostatic with muller2003" in captured.err
+    assert "holds the 1 of 2 case runs finished" in captured.err
+    assert signal.getsignal(signal.SIGINT) is before  # the handlers restored
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
