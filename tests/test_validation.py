@@ -137,6 +137,9 @@ def test_the_2d_computation_of_sensor_2_is_read_with_its_plateau():
     assert two_d[window, 1].mean() == pytest.approx(0.876, abs=0.001)  # the README's figure
     band = (experiment[:, 0] >= 3.5) & (experiment[:, 0] <= 5.5)
     assert two_d[window, 1].min() > experiment[band, 3].mean()  # above the experiment's band
+    # its second peak, the largest sample over T in [5.5, 7], comes 0.31 after the experiment's
+    late = two_d[(two_d[:, 0] >= 5.5) & (two_d[:, 0] <= 7.0)]
+    assert late[np.argmax(late[:, 1]), 0] == pytest.approx(6.43, abs=0.01)
 
 
 def test_lock_exchange_coarse_fronts_run_at_one_speed(ti_f32):

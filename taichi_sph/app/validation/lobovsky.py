@@ -11,10 +11,12 @@ simulation's second peak is located on its curve smoothed by a running mean
 :data:`SMOOTHING` wide, since a single sample of a 2D impact is noise.
 Every sensor of the scene is recorded (S1-S4 in the built-in scene).
 
-The plateau is also compared with a converged 2D computation of the same geometry
-(:func:`~taichi_sph.app.validation.reference.two_d_s2`, 400 particles across ``H``): what a 2D
-model of the flow must reach, within :data:`TWO_D_LIMIT`. 2D computations put the plateau
-about 50 % above the experiment's (0.88 against 0.59): the experiment's bore is 3D and turbulent.
+The plateau and the second peak are also compared with a converged 2D computation of the same
+geometry (:func:`~taichi_sph.app.validation.reference.two_d_s2`, 400 particles across ``H``):
+what a 2D model of the flow must reach, the plateau within :data:`TWO_D_LIMIT` and the second
+peak's time (its largest sample there) within :data:`SECOND_PEAK_LIMIT`. 2D computations put the
+plateau about 50 % above the experiment's (0.88 against 0.59) and the second peak later (6.43
+against 6.12): the experiment's bore is 3D and turbulent.
 """
 
 import time
@@ -46,6 +48,10 @@ ENERGY_LIMIT = 0.005
 the initial potential energy (above the floor)."""
 ENERGY_EVERY = 20
 """Steps between energy samples."""
+REPORTED_CHECKS = 6
+"""The checks reported for the coarser resolutions and the other wall model: impact, plateau
+(against the band and the 2D computation), second peak (against the experiment and the 2D
+computation)."""
 
 
 def column_height(scene: SceneConfig) -> float:
@@ -145,6 +151,8 @@ def evaluate(run: dict) -> dict:
     low, high = ref[plateau, 1].mean(), ref[plateau, 3].mean()
     two_d = two_d_s2()
     two_d_plateau = float(two_d[within(two_d[:, 0], PLATEAU_RANGE), 1].mean())
+    two_d_late = two_d[within(two_d[:, 0], SECOND_PEAK_RANGE)]
+    two_d_peak = float(two_d_late[np.argmax(two_d_late[:, 1]), 0])
     band = within(T, (BAND_RANGE[0], min(BAND_RANGE[1], ref[-1, 0])))
     lo = np.interp(T[band], ref[:, 0], ref[:, 1])
     hi = np.interp(T[band], ref[:, 0], ref[:, 3])
@@ -166,6 +174,11 @@ def evaluate(run: dict) -> dict:
             abs(sim["second_peak_time"] - exp["second_peak_time"]),
             SECOND_PEAK_LIMIT,
         ),
+        Check(
+            f"S2 second peak time vs the converged 2D computation's {two_d_peak:.2f}",
+            abs(sim["second_peak_time"] - two_d_peak),
+            SECOND_PEAK_LIMIT,
+        ),
         Check("S2 samples inside the band, fraction", inside, BAND_FRACTION, at_least=True),
         Check(
             f"S2 first peak P (experiment's median: {exp['first_peak']:.2f})",
@@ -182,6 +195,7 @@ def evaluate(run: dict) -> dict:
         **{f"exp_{k}": v for k, v in exp.items()},
         "band_fraction": inside,
         "two_d_plateau": two_d_plateau,
+        "two_d_second_peak_time": two_d_peak,
         "checks": [c.as_dict() for c in checks],
     }
 
@@ -196,9 +210,9 @@ def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = T
         Check("finest resolution (particles across H)", finest["resolution"], 80, "", True)
     )
     for run in runs[:-1]:
-        checks += for_information(run, f"{run['resolution']} across", 5)
+        checks += for_information(run, f"{run['resolution']} across", REPORTED_CHECKS)
     for run in others:
-        checks += for_information(run, run["wall_model"], 5)
+        checks += for_information(run, run["wall_model"], REPORTED_CHECKS)
     return {
         "case": "lobovsky_2014",
         "runs": runs,
