@@ -3,12 +3,11 @@
 Each case runs with the accurate scheme, whose tolerances are enforced, and with Mueller 2003,
 whose figures are reported beside them (:data:`REPORTED`: the method description's pressure
 term is half a pressure gradient, so its pressures and what they drive cannot meet them).
-``report.json`` is rewritten as each case and scheme finishes, so that a command stopped by
+``report.json`` is written as each case and scheme finishes, so that a command stopped by
 Ctrl-C or SIGTERM (exit 130) keeps every run it finished and says which one it stopped in.
 """
 
 import argparse
-import signal
 import sys
 import time
 from pathlib import Path
@@ -96,14 +95,6 @@ def scheme_scene(case: str, scheme: str, overrides):
     return with_simulation(scene, **REPORTED[scheme]) if scheme in REPORTED else scene
 
 
-class StopError(Exception):
-    """Ctrl-C or SIGTERM during a validation (its message says which)."""
-
-
-def _stop(signum, frame):
-    raise StopError("interrupted by Ctrl-C" if signum == signal.SIGINT else "terminated by SIGTERM")
-
-
 def reported(result: dict, scheme: str) -> dict:
     """``result`` with every check for information, named after ``scheme``."""
     checks = [{**c, "name": f"{c['name']} [{scheme}]", "enforced": False} for c in result["checks"]]
@@ -114,6 +105,7 @@ def main(argv: list[str]) -> int:
     """Entry point of the ``validate`` command; returns the exit status."""
     from ...core.runtime import RuntimeSetupError, init
     from ...scene.errors import ConfigError
+    from ..interrupts import StopRequest, StopSignalError
     from . import hydrostatic, lobovsky, lock_exchange, martin_moyce, report, salt_front
 
     args = parser().parse_args(argv)
@@ -148,38 +140,36 @@ def main(argv: list[str]) -> int:
     results = []
     start = time.perf_counter()
     runs = [(case, scheme) for case in cases for scheme in schemes]
-    old_handlers = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        for case, scheme in runs:
-            enforced = scheme == ENFORCED
-            levels = resolutions[case] if enforced else [max(resolutions[case])]
-            print(
-                f"validate: {case} with {scheme} at {', '.join(map(str, levels))} ...", flush=True
-            )
-            scene = scenes[case, scheme]
-            result = runners[case](scene, levels, compare_walls=enforced)
-            result["scheme"] = scheme
-            if not enforced:
-                result = reported(result, scheme)
-            report.plot(result, args.out / f"{case}_{scheme}.png")
-            results.append(result)
+    with StopRequest(raising=True) as stop:
+        try:
+            for case, scheme in runs:
+                enforced = scheme == ENFORCED
+                levels = resolutions[case] if enforced else [max(resolutions[case])]
+                print(
+                    f"validate: {case} with {scheme} at {', '.join(map(str, levels))} ...",
+                    flush=True,
+                )
+                scene = scenes[case, scheme]
+                result = runners[case](scene, levels, compare_walls=enforced)
+                result["scheme"] = scheme
+                if not enforced:
+                    result = reported(result, scheme)
+                report.plot(result, args.out / f"{case}_{scheme}.png")
+                results.append(result)
+                report.write_report(results, args.out / "report.json")
+        except StopSignalError:
+            stop.raising = False  # a second signal now only waits for the report
             report.write_report(results, args.out / "report.json")
-    except StopError as stop:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the report is written whole
-        report.write_report(results, args.out / "report.json")
-        if results:
-            print(report.table(results))
-        case, scheme = runs[len(results)]
-        print(
-            f"validate: {stop} during {case} with {scheme}; {args.out / 'report.json'} holds "
-            f"the {len(results)} of {len(runs)} case runs finished",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    finally:
-        for s, handler in old_handlers.items():
-            signal.signal(s, handler)
-    report.write_report(results, args.out / "report.json")
+            if results:
+                print(report.table(results))
+            case, scheme = runs[min(len(results), len(runs) - 1)]
+            print(
+                f"validate: {stop.reason} during {case} with {scheme}; "
+                f"{args.out / 'report.json'} holds the {len(results)} of {len(runs)} case runs "
+                "finished",
+                file=sys.stderr,
+            )
+            return EXIT_INTERRUPTED
     print(report.table(results))
     print(
         f"wrote {args.out / 'report.json'} and a plot per case and scheme in "
