@@ -283,3 +283,23 @@ def test_shifts_in_the_continuity_keep_the_volumes_to_the_particle_spacing(ti_f3
     assert inside.sum() >= 100
     assert abs((w @ vol)[inside].mean() - 1.0) <= 0.01
     assert fastest > 1.0  # a dam break's surge (3.6 m/s), not a tank at rest
+
+
+def test_elastic_energy_is_the_work_of_compression(ti_f64):
+    """``sum m e(rho)``, ``e`` the integral of ``p / rho^2`` from ``rho0`` to ``rho`` with ``p =
+    c0^2 (rho - rho0)`` (by the trapezoid rule here), on random densities of two liquids;
+    none for Müller 2003, whose pressure is not the derivative of an energy."""
+    system = random_system(np.random.default_rng(7), "free_slip")
+    rho, group = system.densities().astype(np.float64), system.group_ids()
+    rho0 = np.array([g.reference_density for g in system.groups])[group]
+    c0 = np.array([g.sound_speed for g in system.groups])[group]
+    expected = 0.0
+    for r, r0, c, m in zip(rho, rho0, c0, system.masses(), strict=True):
+        grid = np.linspace(r0, r, 2001)
+        work = c * c * (grid - r0) / grid**2
+        expected += m * float(np.sum((work[1:] + work[:-1]) / 2 * np.diff(grid)))
+    assert expected > 0
+    assert system.elastic_energy() == pytest.approx(expected, rel=1e-6)
+    muller = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.05, groups=groups())
+    muller.add_particles(0, np.array([[0.5, 0.5]]))
+    assert muller.elastic_energy() is None

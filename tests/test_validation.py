@@ -109,11 +109,30 @@ def test_lobovsky_coarse_impact_peak_and_energy(ti_f32):
     assert abs(run["sim_impact"] - run["exp_impact"]) <= 0.08  # 0.026 seen
     assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.03 seen
     assert run["energy_rise"] <= 0.005  # 0.0016 seen
+    assert run["energy_rise_with_elastic"] <= run["energy_rise"]  # 0.0015 seen
     # the plateau lies about 50 % above the experiment's at every resolution and setting
     # tried, where converged 2D computations put it (README, Validation); this pins where it
     # is, so that a change to it is seen
     assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.862 seen
     assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15
+
+
+def test_energy_returned_from_compression_is_no_rise_of_the_total():
+    """A run whose kinetic plus potential energy falls by 0.1 into compression and gets 0.06
+    of it back rises by 0.06 of the initial energy; with the energy of compression counted it
+    never rises; a scheme without one (None) has no such check."""
+    ref = lobovsky_s2()
+    run = {"T": ref[:, 0].tolist(), "P": {"S2": ref[:, 2].tolist()}, "status": "completed"}
+    run |= {"energy": [1.0, 0.9, 0.96, 0.95], "elastic_energy": [0.0, 0.1, 0.04, 0.05]}
+    figures = lobovsky.evaluate(run)
+    assert figures["energy_rise"] == pytest.approx(0.06)
+    assert figures["energy_rise_with_elastic"] == pytest.approx(0.0, abs=1e-12)
+    names = [c["name"] for c in figures["checks"]]
+    assert "energy rise with the energy of compression / initial PE" in names
+    run["elastic_energy"] = None
+    figures = lobovsky.evaluate(run)
+    assert figures["energy_rise_with_elastic"] is None
+    assert not any("compression" in c["name"] for c in figures["checks"])
 
 
 def test_the_experiments_figures_are_the_issues():

@@ -137,6 +137,20 @@ class Readout:
         d = self._device()
         return float(diagnostics.potential_energy(d.state, d.params, d.n_total))
 
+    def elastic_energy(self) -> float | None:
+        """The energy stored in the liquids' compression (J per unit depth), where the scheme
+        defines one (see :meth:`~taichi_sph.core.schemes.base.Scheme.elastic_energy`), else
+        None; solid particles take no part."""
+        a = self._device().arrays()
+        liquid = ~self.solid_mask()
+        return self.scheme.elastic_energy(
+            self.spec.groups,
+            a["rho"][liquid],
+            self.masses()[liquid],
+            a["group"][liquid],
+            self.concentrations()[liquid],
+        )
+
     def neighbour_counts(self) -> np.ndarray:
         """Real neighbours within the support radius (the particle and wall images not
         counted), (N,) by id."""

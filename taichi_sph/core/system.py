@@ -275,6 +275,11 @@ class ParticleSystem:
     potential_energy = _reader(
         "potential_energy", "Gravitational potential energy ``-sum m g.x`` (J per unit depth)."
     )
+    elastic_energy = _reader(
+        "elastic_energy",
+        "Energy stored in the liquids' compression (J per unit depth), or None where the "
+        "scheme has none (see :meth:`Readout.elastic_energy`).",
+    )
     neighbour_counts = _reader(
         "neighbour_counts", "Real neighbours within the support radius, (N,) by id."
     )

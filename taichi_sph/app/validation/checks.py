@@ -63,13 +63,16 @@ def run_resolutions(scene: SceneConfig, resolutions, compare_walls: bool, simula
     return runs, [evaluated(v, max(resolutions)) for v in variants]
 
 
-def for_information(run: dict, tag: str, count: int) -> list[Check]:
-    """The first ``count`` checks of ``run``, named with ``[tag]``, reported only."""
+def for_information(run: dict, tag: str, count: int, also: tuple[str, ...] = ()) -> list[Check]:
+    """The first ``count`` checks of ``run`` and those after them whose names start with one
+    of ``also``, named with ``[tag]``, reported only."""
+    picked = run["checks"][:count]
+    picked += [c for c in run["checks"][count:] if c["name"].startswith(also)]
     return [
         Check(
             f"{c['name']} [{tag}]", c["value"], c["limit"], at_least=c["at_least"], enforced=False
         )
-        for c in run["checks"][:count]
+        for c in picked
     ]
 
 

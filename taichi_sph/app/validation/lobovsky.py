@@ -48,6 +48,8 @@ ENERGY_LIMIT = 0.005
 the initial potential energy (above the floor)."""
 ENERGY_EVERY = 20
 """Steps between energy samples."""
+ENERGY_NAMES = ("energy rise",)
+"""The start of the energy checks' names, reported for the coarser resolutions too."""
 REPORTED_CHECKS = 6
 """The checks reported for the coarser resolutions and the other wall model: impact, plateau
 (against the band and the 2D computation), second peak (against the experiment and the 2D
@@ -84,6 +86,7 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
     floor = scene.domain.lower[1]
     weight = system.total_mass() * g * floor  # the potential energy's zero on the floor
     energy = [system.kinetic_energy() + system.potential_energy() - weight]
+    elastic = [system.elastic_energy()]
     start = time.perf_counter()
     status = "completed"
     for k in range(1, steps + 1):
@@ -91,6 +94,7 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
         samples.append(system.read.probes(sampler))
         if k % ENERGY_EVERY == 0:
             energy.append(system.kinetic_energy() + system.potential_energy() - weight)
+            elastic.append(system.elastic_energy())
         if k % 500 == 0 and system.instability(k * dt):
             status = "unstable"
             break
@@ -108,6 +112,7 @@ def simulate(scene: SceneConfig, resolution: int) -> dict:
         "T": (t * np.sqrt(g / H)).tolist(),
         "P": {name: P[:, k].tolist() for k, name in enumerate(sampler.columns())},
         "energy": energy,
+        "elastic_energy": None if elastic[0] is None else elastic,
         "energy_every": ENERGY_EVERY,
     }
 
@@ -158,8 +163,12 @@ def evaluate(run: dict) -> dict:
     hi = np.interp(T[band], ref[:, 0], ref[:, 3])
     inside = float(np.mean((P[band] >= lo) & (P[band] <= hi))) if band.any() else 0.0
     complete = run["status"] == "completed"
-    E = np.asarray(run["energy"])
-    rise = float(np.max(E - np.minimum.accumulate(E)) / E[0]) if E.size else float("inf")
+    rise = largest_rise(np.asarray(run["energy"]))
+    elastic = elastic_rise(run)
+    energy = [Check("energy rise above its running minimum / initial PE", rise, ENERGY_LIMIT)]
+    if elastic is not None:
+        name = "energy rise with the energy of compression / initial PE"
+        energy.append(Check(name, elastic, ENERGY_LIMIT))
     checks = [
         Check("S2 impact time |T - exp|", abs(sim["impact"] - exp["impact"]), IMPACT_LIMIT),
         Check(f"S2 plateau mean P, above the band's low {low:.3f}", sim["plateau"], low, "", True),
@@ -186,11 +195,12 @@ def evaluate(run: dict) -> dict:
             exp["first_peak"],
             enforced=False,
         ),
-        Check("energy rise above its running minimum / initial PE", rise, ENERGY_LIMIT),
+        *energy,
         Check("run completed (1 = yes)", float(complete), 1.0, at_least=True),
     ]
     return {
         "energy_rise": rise,
+        "energy_rise_with_elastic": elastic,
         **{f"sim_{k}": v for k, v in sim.items()},
         **{f"exp_{k}": v for k, v in exp.items()},
         "band_fraction": inside,
@@ -198,6 +208,24 @@ def evaluate(run: dict) -> dict:
         "two_d_second_peak_time": two_d_peak,
         "checks": [c.as_dict() for c in checks],
     }
+
+
+def largest_rise(E: np.ndarray) -> float:
+    """The largest rise of ``E`` above its running minimum, over ``E[0]`` (infinite for no
+    samples)."""
+    return float(np.max(E - np.minimum.accumulate(E)) / E[0]) if E.size else float("inf")
+
+
+def elastic_rise(run: dict) -> float | None:
+    """Where the scheme stores energy in compression (delta-SPH), the largest rise of kinetic
+    plus potential plus that energy (else None). The enforced check counts kinetic plus
+    potential energy alone, so a compressed layer's rebound, which returns stored energy as
+    motion, reads there as a rise (at 40 across ``H``: the returning flow's strike on the
+    wall near the end of the run)."""
+    elastic = run.get("elastic_energy")
+    if elastic is None:
+        return None
+    return largest_rise(np.asarray(run["energy"]) + np.asarray(elastic))
 
 
 def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = True) -> dict:
@@ -210,7 +238,8 @@ def run_case(scene: SceneConfig, resolutions: list[int], compare_walls: bool = T
         Check("finest resolution (particles across H)", finest["resolution"], 80, "", True)
     )
     for run in runs[:-1]:
-        checks += for_information(run, f"{run['resolution']} across", REPORTED_CHECKS)
+        tag = f"{run['resolution']} across"
+        checks += for_information(run, tag, REPORTED_CHECKS, ENERGY_NAMES)
     for run in others:
         checks += for_information(run, run["wall_model"], REPORTED_CHECKS)
     return {

@@ -123,6 +123,13 @@ class Scheme:
         """A particle faster than this (m/s) means the run has blown up."""
         raise NotImplementedError
 
+    def elastic_energy(self, groups, rho, masses, group, conc) -> float | None:
+        """The energy stored in the liquid's compression (J per unit depth) of the particles
+        with densities ``rho``, ``masses``, group indices ``group`` and concentrations
+        ``conc`` (each (N,)), where the scheme's pressure is the derivative of one; None
+        otherwise (Müller 2003's is not: its pair pressure is half a gradient)."""
+        return None
+
     @ti.func
     def weight(self, r2, h):
         """The scheme's smoothing function ``W`` at squared distance ``r2`` (1/m^2), for

@@ -167,6 +167,23 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     def max_speed(self, groups) -> float:
         return MAX_MACH * float(np.nanmax(self._speeds(groups)))
 
+    def elastic_energy(self, groups, rho, masses, group, conc) -> float:
+        """``sum_a m_a e(rho_a)`` in float64, the specific energy of compression of the
+        equation of state, ``de = p / rho^2 drho`` with ``p = c0^2 (rho - rho_r)``::
+
+            e = c0^2 [ln(rho / rho_r) + rho_r / rho - 1] = c0^2 [ln(1 + s) - s / (1 + s)],
+
+        ``s = rho / rho_r - 1``, ``rho_r = rho0 (1 + beta C)`` (about ``c0^2 s^2 / 2``; never
+        negative). With it the momentum and continuity equations conserve kinetic plus
+        potential plus this energy, but for the viscous terms, the density diffusion and the
+        shifting (to first order in ``s``: the continuity's ``m_b`` for ``rho_a V_b``): a
+        compressed layer's rebound returns it as kinetic energy."""
+        table = np.array([[g.reference_density, g.solutal_expansion] for g in groups])
+        reference = table[group, 0] * (1.0 + table[group, 1] * np.asarray(conc, np.float64))
+        s = np.asarray(rho, np.float64) / reference - 1.0
+        c0 = self._speeds(groups)[group]
+        return float(np.sum(np.asarray(masses, np.float64) * c0**2 * (np.log1p(s) - s / (1 + s))))
+
     # -- per particle --------------------------------------------------------------------------
 
     @ti.func
