@@ -161,3 +161,42 @@ def rates(state, params):
                 drho[i] += F[j] * params["delta"] * h * c0[grp[i]] * VOL[j] * psi
         acc[i] = s / rho[i] + g * (1.0 - params["rho_h"] / rho[i] if params.get("subtract") else 1)
     return {"a": acc, "drho": drho, "p": p, "pw": pw, "rhow": rhow, "vw": vw, "div": div}
+
+
+KARMAN, LOG_LAW_B, Y_PLUS_MATCH = 0.41, 5.2, 11.06  # the smooth wall's law (Pope 2000, 7.1)
+
+
+def friction_velocity(U, y, nu):
+    """``u*`` solving ``U = u* f(y u* / nu)``, ``f(y+) = y+`` below ``Y_PLUS_MATCH`` and
+    ``ln(y+) / KARMAN + LOG_LAW_B`` above, by bisection (``u* f`` rises with ``u*``)."""
+    lo, hi = 0.0, 2.0 * max(U, np.sqrt(nu * U / y))
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        plus = y * mid / nu
+        f = plus if plus < Y_PLUS_MATCH else np.log(plus) / KARMAN + LOG_LAW_B
+        lo, hi = (mid, hi) if mid * f < U else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def wall_shear(x, v, lower, upper, h, dx, nu, walls=("floor", "lid", "left", "right")):
+    """Acceleration (N, 2) of particles at ``x`` moving at ``v`` (of kinematic viscosities
+    ``nu``, (N,)) from the stress ``u*^2`` of the box's ``walls``, spread over the ``2 h``
+    next to each by ``w(y) = 3 (1 - y / 2h)^2 / 2h``, against the velocity along the wall;
+    ``y`` at least ``dx / 2`` in the law."""
+    support = 2.0 * h
+    out = np.zeros_like(x)
+    sides = {  # wall: (axis across it, distance of each particle)
+        "floor": (1, x[:, 1] - lower[1]),
+        "lid": (1, upper[1] - x[:, 1]),
+        "left": (0, x[:, 0] - lower[0]),
+        "right": (0, upper[0] - x[:, 0]),
+    }
+    for name in walls:
+        axis, y = sides[name]
+        along = 1 - axis
+        for i in np.nonzero((y < support) & (v[:, along] != 0))[0]:
+            U = abs(v[i, along])
+            u = friction_velocity(U, max(y[i], 0.5 * dx), nu[i])
+            weight = 3.0 * (1.0 - max(y[i], 0.0) / support) ** 2 / support
+            out[i, along] -= u * u * weight * np.sign(v[i, along])
+    return out

@@ -223,7 +223,7 @@ def test_validate_writes_report_plot_and_fails_on_missed_tolerance(tmp_path, cap
     report = json.loads((out / "report.json").read_text())
     delta, muller = report["cases"]
     assert (delta["case"], delta["scheme"]) == ("hydrostatic", "delta_sph")
-    assert [m["wall_model"] for m in delta["wall_models"]] == ["no_slip"]  # beside free slip
+    assert [m["wall_model"] for m in delta["wall_models"]] == ["no_slip", "wall_function"]
     assert any(c["enforced"] and not c["passed"] for c in delta["checks"])
     assert muller["scheme"] == "muller2003" and not any(c["enforced"] for c in muller["checks"])
     assert all(c["name"].endswith("[muller2003]") for c in muller["checks"])

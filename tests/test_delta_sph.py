@@ -4,7 +4,7 @@ defining behaviours: hydrostatic initial state, walls of particles, probes, chec
 import numpy as np
 import pytest
 import taichi as ti
-from oracle_delta import rates, wendland
+from oracle_delta import friction_velocity, rates, wall_shear, wendland
 
 from taichi_sph import LiquidGroup, ParticleSystem
 from taichi_sph.core.fields import WALL
@@ -24,9 +24,9 @@ def groups():
     ]
 
 
-def random_system(rng, wall_model, n_groups=2, options=None, obstacles=()):
-    """A jittered block in a small tank, random velocities and densities (by restore); none
-    inside a box obstacle."""
+def random_system(rng, wall_model, n_groups=2, options=None, obstacles=(), speed=0.3):
+    """A jittered block in a small tank, random velocities (each component's spread
+    ``speed``) and densities (by restore); none inside a box obstacle."""
     system = ParticleSystem(
         obstacles=obstacles,
         options=options,
@@ -47,7 +47,7 @@ def random_system(rng, wall_model, n_groups=2, options=None, obstacles=()):
         system.add_particles(g, x[label == g])
     saved = system.restorable()
     n = system.n_particles
-    saved["velocities"] = rng.normal(0.0, 0.3, (n, 2))
+    saved["velocities"] = rng.normal(0.0, speed, (n, 2))
     rho0 = np.array([g.reference_density for g in system.groups])[system.group_ids()]
     saved["rho"] = rho0 * (1.0 + rng.uniform(-0.01, 0.01, n))
     system.restore(saved)
@@ -303,3 +303,33 @@ def test_elastic_energy_is_the_work_of_compression(ti_f64):
     muller = ParticleSystem(domain=((0, 0), (1, 1)), smoothing_length=0.05, groups=groups())
     muller.add_particles(0, np.array([[0.5, 0.5]]))
     assert muller.elastic_energy() is None
+
+
+def test_the_wall_function_is_free_slip_and_the_law_of_the_walls_stress(ti_f64):
+    """With ``wall_model = "wall_function"`` each fluid particle's acceleration is that of
+    free-slip walls plus the oracle's stress of the tank's four walls (particles both in the
+    viscous sublayer and in the log law's range: up to 3 m/s in water 50 times as viscous as
+    water, the block 15 spacings wide against the tank's left wall); the floor force is free
+    slip's plus the floor's stress on the fluid, and the walls' state is free slip's."""
+    systems = {}
+    for model in ("free_slip", "wall_function"):
+        systems[model] = random_system(np.random.default_rng(11), model, n_groups=1, speed=3.0)
+        systems[model].compute_density()
+        systems[model].compute_acceleration()
+    free, wall = systems["free_slip"], systems["wall_function"]
+    x, v = wall.positions().astype(np.float64), wall.velocities().astype(np.float64)
+    nu = np.full(len(x), groups()[0].viscosity / groups()[0].reference_density)
+    box = ((0.0, 0.0), (0.2, 0.15))
+    want = wall_shear(x, v, *box, H, DX, nu)
+    assert np.count_nonzero(want[:, 0]) > 20 and np.count_nonzero(want[:, 1]) > 8
+    assert relative(wall.accelerations() - free.accelerations(), want) < 1e-10
+    near = x[:, 1] < 2 * H  # the floor's rows: the sublayer's and the log law's
+    plus = [
+        friction_velocity(abs(u), max(y, DX / 2), nu[0]) * max(y, DX / 2) / nu[0]
+        for u, y in zip(v[near, 0], x[near, 1], strict=True)
+    ]
+    assert min(plus) < 11.06 < max(plus)
+    floor = wall.masses() @ wall_shear(x, v, *box, H, DX, nu, walls=("floor",))
+    assert relative(wall.floor_force() - free.floor_force(), floor) < 1e-10
+    for key in ("p", "rho", "v"):
+        assert np.array_equal(wall.read.walls()[key], free.read.walls()[key])

@@ -59,6 +59,7 @@ from ..parameters import particle_mass
 from ..solutes import SoluteTerms
 from ..stepping import settle_one
 from ..timestep import MAX_MACH, explicit_limit
+from ..wall_function import ALL_WALLS, FLOOR, box_wall_shear
 from ..wendland import w_wendland_host
 from . import delta_setup
 from .base import Scheme
@@ -73,11 +74,12 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     name = "delta_sph"
     static_flags = ("no_slip", "shifting", "several_liquids", "subtract_hydrostatic")
     static_flags += ("obstacle_walls", "renormalised", "taylor_shift", "moving_shift", "cut")
+    static_flags += ("friction",)
     support_per_h = 2.0
     cells_per_support = 2
     default_h_per_dx = 1.5
     Options = DeltaOptions
-    wall_models = ("free_slip", "no_slip")
+    wall_models = ("free_slip", "no_slip", "wall_function")
     carries_solutes = True
     fits_masses = False
     needs_spacing = True
@@ -98,6 +100,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     def __init__(self, groups, wall_model=None, options=None):
         super().__init__(groups, wall_model, options)
         self.no_slip = self.wall_model == "no_slip"
+        self.friction = self.wall_model == "wall_function"  # free slip and the wall's stress
         self.measures_floor_force = True
         self.shifting = bool(self.options.shifting)
         self.several_liquids = len(groups) > 1
@@ -204,6 +207,20 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         state.v[i] = v
 
     @ti.func
+    def wall_shear(self, state: ti.template(), params: ti.template(), i, walls: ti.template()):
+        """With the ``wall_function`` wall model, fluid particle ``i``'s acceleration from the
+        stress of the tank's walls ``walls`` (:mod:`taichi_sph.core.wall_function`), else 0."""
+        out = ti.Vector.zero(float, 2)
+        if ti.static(self.friction):
+            g = state.group[i]
+            nu = params.viscosity[g] / params.reference_density[g]
+            closest = 0.5 * ti.sqrt(params.wall_volume[None])  # the first row's distance
+            lower, upper = params.lower[None], params.upper[None]
+            support = self.support(params)
+            out = box_wall_shear(state.x[i], state.v[i], lower, upper, support, nu, closest, walls)
+        return out
+
+    @ti.func
     def pressure_of(self, state: ti.template(), params: ti.template(), i):
         """``p = c0^2 (rho - rho0)`` of fluid particle ``i`` (``rho0 (1 + beta C)``)."""
         c0 = params.c0[state.group[i]]
@@ -238,6 +255,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
                 for_each_neighbour(grid, self, state, params, i, self.force_term, acc)
                 rho_a = ti.Vector([acc[0], acc[1]])
                 state.a[i] = rho_a / state.rho[i] + self.body_force(params, state.rho[i])
+                state.a[i] += self.wall_shear(state, params, i, ALL_WALLS)
                 if ti.static(self.renormalised):
                     state.grad_rho[i] = self.renormalised_gradient(acc)
 
@@ -252,6 +270,8 @@ class DeltaSPH(DeltaPairTerms, Scheme):
                 acc = ti.Vector.zero(float, self.force_width)
                 for_each_neighbour(grid, self, state, params, i, self.floor_term, acc)
                 state.vector_sum[None] += state.vol[i] * ti.Vector([acc[0], acc[1]])
+                shear = self.wall_shear(state, params, i, (FLOOR,))
+                state.vector_sum[None] += state.vol[i] * state.rho[i] * shear
 
     @ti.func
     def advance_sorted(
@@ -288,6 +308,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
             if state.kind[i] != WALL:
                 rho_i = state.rho[i]
                 a = ti.Vector([acc[0], acc[1]]) / rho_i + self.body_force(params, rho_i)
+                a += self.wall_shear(state, params, i, ALL_WALLS)
                 state.a[i] = a
                 state.v[i] += dt * a
                 state.div[i] = acc[2]

@@ -1,0 +1,81 @@
+"""The shear stress of a smooth wall on the liquid next to it, from the law of the wall: the
+``wall_function`` wall model of delta-SPH (free-slip walls of particles for the pressure, and
+this stress for the friction that a resolution of millimetres cannot resolve).
+
+For a particle at distance ``y`` from a wall, moving along it at speed ``U``, the friction
+velocity ``u*`` (the wall stress ``tau = rho u*^2``) follows from the mean velocity profile of a
+turbulent boundary layer on a smooth wall (Pope 2000, *Turbulent Flows*, sections 7.1.3-7.1.4)::
+
+    U / u* = y u* / nu                        (viscous sublayer, y+ = y u* / nu < Y_PLUS_MATCH)
+    U / u* = ln(y u* / nu) / KARMAN + LOG_LAW_B   (log law, y+ >= Y_PLUS_MATCH)
+
+``KARMAN`` and ``LOG_LAW_B`` are the law's universal constants (nothing in them is fitted to a
+flow); ``Y_PLUS_MATCH`` is where the two profiles meet. Each particle within the support ``L =
+2h`` of one of the tank's four walls takes the stress as the acceleration::
+
+    a = -u*^2 w(y) U_t / |U_t|,   w(y) = 3 (1 - y / L)^2 / L,
+
+along the wall (``U_t`` the velocity along it): ``w`` integrates to one over ``0 <= y <= L``,
+so that the particles of a layer ``L`` thick or more (``sum V w`` about one per unit length of
+wall) feel a force ``tau`` per unit length of wall, the stress spread over the rows that the
+wall particles' pressure reaches. Each particle estimates ``u*`` from its own ``U`` and ``y``
+(in a logarithmic layer every row gives the same ``u*``), ``nu = mu / rho0`` of its liquid;
+``y`` is taken as at least half a particle spacing (the first row's distance), so that the
+stress stays finite as a particle nears the wall. Obstacles' faces have no such stress (they
+are free slip). The law is that of a developed boundary layer in the mean: under a
+dam-break front, where the layer is young and thin, the stress is larger than it says.
+"""
+
+import taichi as ti
+
+KARMAN = 0.41
+"""von Karman's constant ``kappa`` of the log law."""
+LOG_LAW_B = 5.2
+"""The log law's additive constant for a smooth wall."""
+Y_PLUS_MATCH = 11.06
+"""``y+`` where the sublayer's ``U+ = y+`` meets the log law (``y+ = ln(y+) / 0.41 + 5.2``)."""
+FLOOR, LID, LEFT, RIGHT = 0, 1, 2, 3
+"""The tank's walls, as :func:`box_wall_shear` numbers them: across the second axis for 0 and
+1, the first for 2 and 3; at the box's upper end for the odd ones."""
+ALL_WALLS = (FLOOR, LID, LEFT, RIGHT)
+NEWTON_STEPS = 6
+"""Newton steps on the log law ``F(u) = u (ln(y u / nu) / KARMAN + LOG_LAW_B) - U = 0``; from
+the right of the root (``F`` is convex and rising), each squares the relative error, of order
+0.1 at the start."""
+
+
+@ti.func
+def friction_velocity(U, y, nu):
+    """``u*`` (m/s) of speed ``U`` (m/s) at distance ``y`` (m) from a smooth wall in a liquid of
+    kinematic viscosity ``nu`` (m^2/s): the sublayer's ``sqrt(nu U / y)`` where that gives
+    ``y+`` below :data:`Y_PLUS_MATCH`, else the log law's root, from the law's ``u*`` at the
+    sublayer's ``y+`` (at least the root, since ``y+`` only grows from there)."""
+    u = ti.sqrt(nu * U / y)
+    plus = u * y / nu
+    if plus >= Y_PLUS_MATCH:
+        u = U / (ti.log(plus) / KARMAN + LOG_LAW_B)
+        for _ in ti.static(range(NEWTON_STEPS)):
+            profile = ti.log(y * u / nu) / KARMAN + LOG_LAW_B
+            u -= (u * profile - U) / (profile + 1.0 / KARMAN)
+    return u
+
+
+@ti.func
+def box_wall_shear(x, v, lower, upper, support, nu, closest, walls: ti.template()):
+    """The acceleration (2,) of a particle at ``x`` moving at ``v`` from the stress of the
+    walls ``walls`` (a static tuple of :data:`FLOOR`, :data:`LID`, :data:`LEFT` and
+    :data:`RIGHT`) of the box ``lower``-``upper``, within ``support`` of each; ``closest`` the
+    least distance used in the law (half a spacing)."""
+    out = ti.Vector.zero(float, 2)
+    for wall in ti.static(walls):
+        normal = 1 - wall // 2  # the axis across the wall
+        along = 1 - normal
+        y = x[normal] - lower[normal]
+        if ti.static(wall % 2 == 1):
+            y = upper[normal] - x[normal]
+        speed = ti.abs(v[along])
+        if y < support and speed > 0:
+            u = friction_velocity(speed, ti.max(y, closest), nu)
+            weight = 3.0 * (1.0 - ti.max(y, 0.0) / support) ** 2 / support
+            out[along] -= u * u * weight * v[along] / speed
+    return out
