@@ -46,13 +46,13 @@ class ParticleSystem:
     ``domain=((x0, y0), (x1, y1))`` is the box (m) whose walls reflect particles with
     ``wall_restitution`` ``d`` (the fraction of velocity kept at a bounce); ``wall_model``
     says how else the walls act on the fluid (the scheme's choices, the first by default: for
-    Mueller 2003 ``reflect``, ``mirror`` or ``mirror_no_slip``, for delta-SPH ``free_slip`` or
-    ``no_slip``), and the reflection stays as the safety net that keeps every particle
-    inside. ``particle_spacing`` (m) is the initial lattice spacing, which delta-SPH needs.
-    ``scheme`` names a registered scheme and ``options`` are its own (a mapping or its
-    ``Options`` model; ``pressure_term`` is the Mueller 2003 option). ``obstacles`` are fixed
-    :class:`~taichi_sph.core.obstacles.Obstacle` segments, polylines and boxes inside the
-    tank. ``smoothing_length`` is ``h`` (m); ``gravity`` is ``g`` (m/s^2).
+    Mueller 2003 ``reflect``, ``mirror`` or ``mirror_no_slip``, for delta-SPH ``free_slip``,
+    ``no_slip`` or ``wall_function``), and the reflection stays as the safety net that keeps
+    every particle inside. ``particle_spacing`` (m) is the initial lattice spacing, which
+    delta-SPH needs. ``scheme`` names a registered scheme and ``options`` are its own (a
+    mapping or its ``Options`` model; ``pressure_term`` is the Mueller 2003 option).
+    ``obstacles`` are fixed :class:`~taichi_sph.core.obstacles.Obstacle` segments, polylines
+    and boxes inside the tank. ``smoothing_length`` is ``h`` (m); ``gravity`` is ``g`` (m/s^2).
 
     Particle arrays returned by :meth:`positions` and friends are always in the order the
     particles were added (stable ids), whatever order the spatial hash keeps them in.
