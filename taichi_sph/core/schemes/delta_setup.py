@@ -1,6 +1,6 @@
 """Host-side set-up of the delta-SPH scheme: its options (a scene's ``[delta_sph]`` table),
-the wall particles round the tank, each liquid's depth and default sound speed, and the
-hydrostatic initial density.
+the wall particles round the tank, each liquid's depth and default sound speed, the
+hydrostatic initial density, the kernels' constants; and the energy of compression.
 
 Wall particles (Adami, Hu & Adams 2012) continue the fluid's square lattice through the tank
 walls: ``layers`` rows outside each wall at ``(k + 1/2) dx`` from it, corners filled, so that
@@ -21,6 +21,7 @@ import numpy as np
 from ..fields import WALL
 from ..obstacles import box_axes
 from ..validators import Flag, Strict, choice, number
+from ..wendland import w_wendland_host
 
 
 class DeltaOptions(Strict):
@@ -260,3 +261,39 @@ def initial_columns(spec, x, group, n: int, solute, c0, masses, faces) -> dict[s
     face = np.zeros((len(x), 2))
     face[n:] = faces
     return {"rho": rho, "kind": kind, "vol": vol, "face": face, "div": np.full(len(x), 2.0)}
+
+
+def constants(options: DeltaOptions, spec) -> dict[str, float]:
+    """The scheme's ``constant_names`` for the system ``spec`` (the kernels' ``params``)."""
+    o = options
+    return {
+        "delta": o.delta,
+        "alpha": o.alpha,
+        "shift_coefficient": o.shifting_coefficient,
+        "w_dx": w_wendland_host(spec.spacing, spec.h),
+        "wall_volume": spec.spacing**2,
+        "fs": o.free_surface,
+        "near": o.near_surface,
+        "cut_div": o.cut_support,
+        "half_dt": 0.0,  # set by each step
+        "background_density": min(g.reference_density for g in spec.groups),
+        "lid": spec.upper[1],
+    }
+
+
+def elastic_energy(groups, speeds, rho, masses, group, conc) -> float:
+    """``sum_a m_a e(rho_a)`` in float64 (J per unit depth) of particles with densities
+    ``rho``, ``masses``, groups ``group`` and concentrations ``conc`` ((N,) each; ``speeds``
+    per group), ``e`` the work of ``p = c0^2 (rho - rho_r)``, ``de = p / rho^2 drho``::
+
+        e = c0^2 [ln(rho / rho_r) + rho_r / rho - 1] = c0^2 [ln(1 + s) - s / (1 + s)],
+
+    ``s = rho / rho_r - 1``, ``rho_r = rho0 (1 + beta C)`` (about ``c0^2 s^2 / 2``, never
+    negative). The momentum and continuity equations conserve kinetic plus potential plus this
+    energy, but for the viscous terms, the diffusion and the shifting (and, to first order in
+    ``s``, the continuity's ``m_b`` for ``rho_a V_b``)."""
+    table = np.array([[g.reference_density, g.solutal_expansion] for g in groups])
+    reference = table[group, 0] * (1.0 + table[group, 1] * np.asarray(conc, np.float64))
+    s = np.asarray(rho, np.float64) / reference - 1.0
+    c0 = np.asarray(speeds, np.float64)[group]
+    return float(np.sum(np.asarray(masses, np.float64) * c0**2 * (np.log1p(s) - s / (1 + s))))

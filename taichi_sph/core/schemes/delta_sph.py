@@ -61,8 +61,7 @@ from ..parameters import particle_mass
 from ..solutes import SoluteTerms
 from ..stepping import settle_one
 from ..timestep import MAX_MACH, explicit_limit
-from ..wall_function import ALL_WALLS, FLOOR, box_wall_shear
-from ..wendland import w_wendland_host
+from ..wall_function import ALL_WALLS, FLOOR
 from . import delta_setup
 from .base import Scheme
 from .delta_setup import DeltaOptions
@@ -144,20 +143,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         return ("c0",)
 
     def constants(self, spec) -> dict[str, float]:
-        o = self.options
-        return {
-            "delta": o.delta,
-            "alpha": o.alpha,
-            "shift_coefficient": o.shifting_coefficient,
-            "w_dx": w_wendland_host(spec.spacing, spec.h),
-            "wall_volume": spec.spacing**2,
-            "fs": o.free_surface,
-            "near": o.near_surface,
-            "cut_div": o.cut_support,
-            "half_dt": 0.0,  # set by each step
-            "background_density": min(g.reference_density for g in spec.groups),
-            "lid": spec.upper[1],
-        }
+        return delta_setup.constants(self.options, spec)
 
     def _speeds(self, groups) -> np.ndarray:
         if self.sound_speeds is not None:
@@ -173,21 +159,8 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         return MAX_MACH * float(np.nanmax(self._speeds(groups)))
 
     def elastic_energy(self, groups, rho, masses, group, conc) -> float:
-        """``sum_a m_a e(rho_a)`` in float64, the specific energy of compression of the
-        equation of state, ``de = p / rho^2 drho`` with ``p = c0^2 (rho - rho_r)``::
-
-            e = c0^2 [ln(rho / rho_r) + rho_r / rho - 1] = c0^2 [ln(1 + s) - s / (1 + s)],
-
-        ``s = rho / rho_r - 1``, ``rho_r = rho0 (1 + beta C)`` (about ``c0^2 s^2 / 2``; never
-        negative). With it the momentum and continuity equations conserve kinetic plus
-        potential plus this energy, but for the viscous terms, the density diffusion and the
-        shifting (to first order in ``s``: the continuity's ``m_b`` for ``rho_a V_b``): a
-        compressed layer's rebound returns it as kinetic energy."""
-        table = np.array([[g.reference_density, g.solutal_expansion] for g in groups])
-        reference = table[group, 0] * (1.0 + table[group, 1] * np.asarray(conc, np.float64))
-        s = np.asarray(rho, np.float64) / reference - 1.0
-        c0 = self._speeds(groups)[group]
-        return float(np.sum(np.asarray(masses, np.float64) * c0**2 * (np.log1p(s) - s / (1 + s))))
+        """:func:`.delta_setup.elastic_energy` with the liquids' sound speeds."""
+        return delta_setup.elastic_energy(groups, self._speeds(groups), rho, masses, group, conc)
 
     # -- per particle --------------------------------------------------------------------------
 
@@ -207,20 +180,6 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         state.p[i] = p
         state.rho[i] = rho
         state.v[i] = v
-
-    @ti.func
-    def wall_shear(self, state: ti.template(), params: ti.template(), i, walls: ti.template()):
-        """With the ``wall_function`` wall model, fluid particle ``i``'s acceleration from the
-        stress of the tank's walls ``walls`` (:mod:`taichi_sph.core.wall_function`), else 0."""
-        out = ti.Vector.zero(float, 2)
-        if ti.static(self.friction):
-            g = state.group[i]
-            nu = params.viscosity[g] / params.reference_density[g]
-            closest = 0.5 * ti.sqrt(params.wall_volume[None])  # the first row's distance
-            lower, upper = params.lower[None], params.upper[None]
-            support = self.support(params)
-            out = box_wall_shear(state.x[i], state.v[i], lower, upper, support, nu, closest, walls)
-        return out
 
     @ti.func
     def pressure_of(self, state: ti.template(), params: ti.template(), i):

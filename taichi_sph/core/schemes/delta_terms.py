@@ -8,6 +8,7 @@ import taichi as ti
 from ..fields import WALL
 from ..sight import blocked, near_obstacle, sees_wall
 from ..solutes import advance_one
+from ..wall_function import box_wall_shear
 from ..wendland import grad_factor_wendland, w_wendland, wendland_pair
 from .delta_gradients import SHIFT_POWER, SHIFT_R, DeltaGradients
 
@@ -46,6 +47,20 @@ class DeltaPairTerms(DeltaGradients):
         if ti.static(self.subtract_hydrostatic):
             g *= 1.0 - params.background_density[None] / rho
         return g
+
+    @ti.func
+    def wall_shear(self, state: ti.template(), params: ti.template(), i, walls: ti.template()):
+        """With the ``wall_function`` wall model, fluid particle ``i``'s acceleration from the
+        stress of the tank's walls ``walls`` (:mod:`taichi_sph.core.wall_function`), else 0."""
+        out = ti.Vector.zero(float, 2)
+        if ti.static(self.friction):
+            g = state.group[i]
+            nu = params.viscosity[g] / params.reference_density[g]
+            closest = 0.5 * ti.sqrt(params.wall_volume[None])  # the first row's distance
+            lower, upper = params.lower[None], params.upper[None]
+            support = self.support(params)
+            out = box_wall_shear(state.x[i], state.v[i], lower, upper, support, nu, closest, walls)
+        return out
 
     @ti.func
     def sees(self, state: ti.template(), params: ti.template(), i, j):
