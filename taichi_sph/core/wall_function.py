@@ -22,8 +22,12 @@ wall particles' pressure reaches. Each particle estimates ``u*`` from its own ``
 (in a logarithmic layer every row gives the same ``u*``), ``nu = mu / rho0`` of its liquid;
 ``y`` is taken as at least half a particle spacing (the first row's distance), so that the
 stress stays finite as a particle nears the wall. Obstacles' faces have no such stress (they
-are free slip). The law is that of a developed boundary layer in the mean: under a
-dam-break front, where the layer is young and thin, the stress is larger than it says.
+are free slip). The law is that of a developed turbulent boundary layer in the mean: where
+a flow starts from rest along a wall (a released column's first tenths of a second) the real
+layer is laminar and its stress lower, and under a dam-break front, where the layer is young
+and thin, it can be higher; the model sees neither. It spreads the stress over ``2h``, far
+more than a real layer's first second (``sqrt(nu t)``, a millimetre): in ``dam_break`` a film
+a particle or two thick lags on the left wall above the falling column at 0.3 s.
 """
 
 import taichi as ti
