@@ -141,6 +141,8 @@ class Readout:
         """The energy stored in the liquids' compression (J per unit depth), where the scheme
         defines one (see :meth:`~taichi_sph.core.schemes.base.Scheme.elastic_energy`), else
         None; solid particles take no part."""
+        if not self.scheme.stores_elastic_energy:
+            return None
         a = self._device().arrays()
         liquid = ~self.solid_mask()
         return self.scheme.elastic_energy(

@@ -62,6 +62,7 @@ class Scheme:
     constant_names: ClassVar[tuple[str, ...]] = ()
     mirror_walls = False  # whether the visitor adds mirror images across the box walls
     measures_floor_force = False  # whether it has a floor_force func (see Readout)
+    stores_elastic_energy: ClassVar[bool] = False  # whether elastic_energy() gives one
 
     def __init__(self, groups: Sequence[LiquidGroup], wall_model: str | None = None, options=None):
         wall_model = wall_model or self.wall_models[0]  # the scheme's default

@@ -84,6 +84,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     carries_solutes = True
     fits_masses = False
     needs_spacing = True
+    stores_elastic_energy = True
     fields = (
         FieldSpec("rho", REAL, "density (kg/m^2), evolved", "carry", "in"),
         FieldSpec("p", REAL, "pressure (Pa m)", "carry", "out"),
