@@ -51,7 +51,7 @@ ENERGY_EVERY = 20
 ENERGY_NAMES = ("energy rise",)
 """The start of the energy checks' names, reported for the coarser resolutions too."""
 REPORTED_CHECKS = 6
-"""The checks reported for the coarser resolutions and the other wall model: impact, plateau
+"""The checks reported for the coarser resolutions and the other wall models: impact, plateau
 (against the band and the 2D computation), second peak (against the experiment and the 2D
 computation)."""
 
