@@ -139,8 +139,9 @@ class Readout:
 
     def elastic_energy(self) -> float | None:
         """The energy stored in the liquids' compression (J per unit depth), where the scheme
-        defines one (see :meth:`~taichi_sph.core.schemes.base.Scheme.elastic_energy`), else
-        None; solid particles take no part."""
+        stores one (``stores_elastic_energy``: delta-SPH's
+        :func:`~taichi_sph.core.schemes.delta_setup.elastic_energy`), else None; solid
+        particles take no part."""
         if not self.scheme.stores_elastic_energy:
             return None
         a = self._device().arrays()

@@ -62,7 +62,10 @@ class Scheme:
     constant_names: ClassVar[tuple[str, ...]] = ()
     mirror_walls = False  # whether the visitor adds mirror images across the box walls
     measures_floor_force = False  # whether it has a floor_force func (see Readout)
-    stores_elastic_energy: ClassVar[bool] = False  # whether elastic_energy() gives one
+    # whether its pressure is the derivative of a stored energy, which its host method
+    # elastic_energy(groups, rho, masses, group, conc) then gives (Müller 2003's pair
+    # pressure, half a gradient, is not; see Readout)
+    stores_elastic_energy: ClassVar[bool] = False
 
     def __init__(self, groups: Sequence[LiquidGroup], wall_model: str | None = None, options=None):
         wall_model = wall_model or self.wall_models[0]  # the scheme's default
@@ -123,13 +126,6 @@ class Scheme:
     def max_speed(self, groups: Sequence[LiquidGroup]) -> float:
         """A particle faster than this (m/s) means the run has blown up."""
         raise NotImplementedError
-
-    def elastic_energy(self, groups, rho, masses, group, conc) -> float | None:
-        """The energy stored in the liquid's compression (J per unit depth) of the particles
-        with densities ``rho``, ``masses``, group indices ``group`` and concentrations
-        ``conc`` (each (N,)), where the scheme's pressure is the derivative of one; None
-        otherwise (Müller 2003's is not: its pair pressure is half a gradient)."""
-        return None
 
     @ti.func
     def weight(self, r2, h):
