@@ -366,3 +366,29 @@ def test_readers_before_the_first_step_give_what_it_starts_from(scene):
     c.compute_density()  # the method's phase 1 on the same particles
     np.testing.assert_allclose(densities_first, c.densities(), rtol=1e-6)
     assert 0.8 < np.median(densities_first) / 1000.0 < 1.25  # fitted masses, not unit ones
+
+
+@pytest.mark.parametrize(
+    ("scheme", "knob"),
+    [("muller2003", "raise bulk_modulus"), ("delta_sph", "raise the liquids' sound_speed")],
+)
+def test_a_particle_past_the_sound_speed_names_the_schemes_own_knob(scene, scheme, knob):
+    """The blow-up's reason says what to raise in the scheme that ran: ``bulk_modulus`` is
+    Müller 2003's stiffness only; delta-SPH's is its sound speed."""
+    from taichi_sph import LiquidGroup, ParticleSystem
+
+    water = LiquidGroup(name="water", reference_density=1000.0, bulk_modulus=2000.0)
+    system = ParticleSystem(
+        groups=[water],
+        domain=((0, 0), (1, 1)),
+        smoothing_length=0.03,
+        scheme=scheme,
+        particle_spacing=0.02,
+    )
+    x = np.stack(np.meshgrid(np.arange(5) * 0.02 + 0.1, np.arange(4) * 0.02 + 0.1), -1)
+    v = np.zeros((20, 2))
+    v[7] = [1e4, 0.0]  # far above either scheme's limit
+    system.add_particles("water", x.reshape(-1, 2), v)
+    reason = system.instability(0.0)
+    assert reason is not None and "above the sound speed" in reason
+    assert knob in reason and (scheme == "muller2003") == ("bulk_modulus" in reason)

@@ -117,7 +117,7 @@ class Readout:
         if top > limit:
             return (
                 f"a particle reached {top:.3g} m/s, above the sound speed {limit:.3g} m/s, "
-                f"at t = {t:.4g} s; lower simulation.dt or raise bulk_modulus or viscosity"
+                f"at t = {t:.4g} s; lower simulation.dt or raise {self.scheme.blow_up_hint}"
             )
         return None
 

@@ -22,7 +22,7 @@ model and its own options, and passed as a ``ti.template()`` to the generic kern
   :meth:`default_masses`), and its constants (``constant_names``, :meth:`constants`);
 - :meth:`derived_columns`: per-group values it precomputes for the kernels;
 - :meth:`step_limit` and :meth:`max_speed`: its stable time step and the speed that means a
-  blow-up;
+  blow-up, and ``blow_up_hint``: the scene values to raise when a run outruns it;
 - ``@ti.func`` members: :meth:`support`, the pair terms it hands to
   :func:`~taichi_sph.core.neighbours.for_each_neighbour`, ``advance_sorted`` (a whole step
   after the hash has sorted the particles into the buffers), and the phases of the method
@@ -66,6 +66,7 @@ class Scheme:
     # elastic_energy(groups, rho, masses, group, conc) then gives (Müller 2003's pair
     # pressure, half a gradient, is not; see Readout)
     stores_elastic_energy: ClassVar[bool] = False
+    blow_up_hint: ClassVar[str] = "the liquids' stiffness"  # what to raise past max_speed
 
     def __init__(self, groups: Sequence[LiquidGroup], wall_model: str | None = None, options=None):
         wall_model = wall_model or self.wall_models[0]  # the scheme's default

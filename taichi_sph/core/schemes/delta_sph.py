@@ -85,6 +85,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
     fits_masses = False
     needs_spacing = True
     stores_elastic_energy = True
+    blow_up_hint = "the liquids' sound_speed or delta_sph.sound_speed_factor"
     fields = (
         FieldSpec("rho", REAL, "density (kg/m^2), evolved", "carry", "in"),
         FieldSpec("p", REAL, "pressure (Pa m)", "carry", "out"),

@@ -77,8 +77,8 @@ class Muller2003(Scheme):
 
     name = "muller2003"
     static_flags = ("number_density", "consistent_pressure", "mirror_walls", "no_slip")
-    support_per_h = 1.0
-    default_h_per_dx = 2.1
+    default_h_per_dx = 2.1  # its support is h (the base's support_per_h)
+    blow_up_hint = "bulk_modulus or viscosity"
     Options = MullerOptions
     wall_models = ("reflect", "mirror", "mirror_no_slip")
 
