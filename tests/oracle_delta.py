@@ -200,3 +200,26 @@ def wall_shear(x, v, lower, upper, h, dx, nu, walls=("floor", "lid", "left", "ri
             weight = 3.0 * (1.0 - max(y[i], 0.0) / support) ** 2 / support
             out[i, along] -= u * u * weight * np.sign(v[i, along])
     return out
+
+
+def face_shear(x, v, obstacles, h, dx, nu, sight=True):
+    """Acceleration (N, 2) from the stress of the obstacles' faces (``obstacles``: segments
+    (K, 2, 2), box flags (K,)), as :func:`wall_shear` does for the box's walls: each face's
+    stress at the particle's distance from the face's line, along it, where the particle's
+    foot on that line lies within the face and the particle sees it (the foot lifted 1e-3 of
+    the distance towards the particle; without ``sight``, whether or not it does)."""
+    support = 2.0 * h
+    out = np.zeros_like(x)
+    for a, b in obstacles[0]:
+        t = (b - a) / np.linalg.norm(b - a)
+        n = np.array([-t[1], t[0]])
+        along = (x - a) @ t
+        y = np.abs((x - a) @ n)
+        foot = a + along[:, None] * t
+        seen = in_sight(x, foot + 1e-3 * (x - foot), obstacles) | (not sight)
+        u_t = v @ t
+        inside = (along >= 0) & (along <= np.linalg.norm(b - a)) & (y < support)
+        for i in np.nonzero(inside & seen & (u_t != 0))[0]:
+            u = friction_velocity(abs(u_t[i]), max(y[i], 0.5 * dx), nu[i])
+            out[i] -= u * u * 3.0 * (1.0 - y[i] / support) ** 2 / support * np.sign(u_t[i]) * t
+    return out

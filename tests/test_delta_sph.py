@@ -4,7 +4,7 @@ defining behaviours: hydrostatic initial state, walls of particles, probes, chec
 import numpy as np
 import pytest
 import taichi as ti
-from oracle_delta import friction_velocity, rates, wall_shear, wendland
+from oracle_delta import face_shear, friction_velocity, rates, wall_shear, wendland
 
 from taichi_sph import LiquidGroup, ParticleSystem
 from taichi_sph.core.fields import WALL
@@ -333,3 +333,34 @@ def test_the_wall_function_is_free_slip_and_the_law_of_the_walls_stress(ti_f64):
     assert relative(wall.floor_force() - free.floor_force(), floor) < 1e-10
     for key in ("p", "rho", "v"):
         assert np.array_equal(wall.read.walls()[key], free.read.walls()[key])
+
+
+def test_the_wall_function_acts_on_the_obstacles_faces_too(ti_f64):
+    """With obstacles, the wall function adds the oracle's stress of their faces to that of
+    the tank's walls: along each face, on both sides of the thin platform, on the particles
+    whose foot on the face's line falls within it and that see it; the floor force keeps the
+    floor's stress alone."""
+    systems = {}
+    for model in ("free_slip", "wall_function"):
+        rng = np.random.default_rng(5)
+        systems[model] = random_system(rng, model, 1, obstacles=OBSTACLES, speed=3.0)
+        systems[model].compute_density()
+        systems[model].compute_acceleration()
+    free, wall = systems["free_slip"], systems["wall_function"]
+    x, v = wall.positions().astype(np.float64), wall.velocities().astype(np.float64)
+    nu = np.full(len(x), groups()[0].viscosity / groups()[0].reference_density)
+    box = ((0.0, 0.0), (0.2, 0.15))
+    segments = np.concatenate([o.segments for o in OBSTACLES])
+    flags = np.concatenate([[o.box is not None] * len(o.segments) for o in OBSTACLES])
+    faces = face_shear(x, v, (segments, flags), H, DX, nu)
+    platform = np.any(faces != 0, axis=1) & (x[:, 0] < 0.09)  # the first span, 0.02-0.09 m
+    above = x[platform, 1] > 0.052 + (x[platform, 0] - 0.02) * 0.008 / 0.07
+    assert 3 < above.sum() < len(above) - 3  # both of its sides
+    assert np.count_nonzero(np.any(faces != 0, axis=1)) > 30
+    want = wall_shear(x, v, *box, H, DX, nu) + faces
+    assert relative(wall.accelerations() - free.accelerations(), want) < 1e-10
+    assert relative(wall.accelerations() - free.accelerations(), want - faces) > 0.05
+    blind = face_shear(x, v, (segments, flags), H, DX, nu, sight=False)  # through segments
+    assert relative(wall.accelerations() - free.accelerations(), want - faces + blind) > 0.01
+    floor = wall.masses() @ wall_shear(x, v, *box, H, DX, nu, walls=("floor",))
+    assert relative(wall.floor_force() - free.floor_force(), floor) < 1e-10

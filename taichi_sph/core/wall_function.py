@@ -21,8 +21,11 @@ wall) feel a force ``tau`` per unit length of wall, the stress spread over the r
 wall particles' pressure reaches. Each particle estimates ``u*`` from its own ``U`` and ``y``
 (in a logarithmic layer every row gives the same ``u*``), ``nu = mu / rho0`` of its liquid;
 ``y`` is taken as at least half a particle spacing (the first row's distance), so that the
-stress stays finite as a particle nears the wall. Obstacles' faces have no such stress (they
-are free slip). The law is that of a developed turbulent boundary layer in the mean: where
+stress stays finite as a particle nears the wall. An obstacle's face (a segment of it) acts
+in the same way on the particles whose foot on its line falls within it, at their distance
+from its line, along it (:func:`segment_wall_shear`): on both sides of a thin platform, and
+never through another segment. The law is that of a developed turbulent boundary layer in the
+mean: where
 a flow starts from rest along a wall (a released column's first tenths of a second) the real
 layer is laminar and its stress lower, and under a dam-break front, where the layer is young
 and thin, it can be higher; the model sees neither. It spreads the stress over ``2h``, far
@@ -32,16 +35,18 @@ a particle or two thick lags on the left wall above the falling column at 0.3 s.
 
 import taichi as ti
 
+from .sight import FACE_LIFT, blocked
+
 KARMAN = 0.41
 """von Karman's constant ``kappa`` of the log law."""
 LOG_LAW_B = 5.2
 """The log law's additive constant for a smooth wall."""
 Y_PLUS_MATCH = 11.06
 """``y+`` where the sublayer's ``U+ = y+`` meets the log law (``y+ = ln(y+) / 0.41 + 5.2``)."""
-FLOOR, LID, LEFT, RIGHT = 0, 1, 2, 3
-"""The tank's walls, as :func:`box_wall_shear` numbers them: across the second axis for 0 and
-1, the first for 2 and 3; at the box's upper end for the odd ones."""
-ALL_WALLS = (FLOOR, LID, LEFT, RIGHT)
+FLOOR, LID, LEFT, RIGHT, FACES = 0, 1, 2, 3, 4
+"""The tank's walls, as :func:`box_wall_shear` numbers them (across the second axis for 0 and
+1, the first for 2 and 3; at the box's upper end for the odd ones), and the obstacles' faces."""
+ALL_WALLS = (FLOOR, LID, LEFT, RIGHT, FACES)
 NEWTON_STEPS = 6
 """Newton steps on the log law ``F(u) = u (ln(y u / nu) / KARMAN + LOG_LAW_B) - U = 0``; from
 the right of the root (``F`` is convex and rising), each squares the relative error, of order
@@ -72,14 +77,46 @@ def box_wall_shear(x, v, lower, upper, support, nu, closest, walls: ti.template(
     least distance used in the law (half a spacing)."""
     out = ti.Vector.zero(float, 2)
     for wall in ti.static(walls):
-        normal = 1 - wall // 2  # the axis across the wall
-        along = 1 - normal
-        y = x[normal] - lower[normal]
-        if ti.static(wall % 2 == 1):
-            y = upper[normal] - x[normal]
-        speed = ti.abs(v[along])
-        if y < support and speed > 0:
-            u = friction_velocity(speed, ti.max(y, closest), nu)
-            weight = 3.0 * (1.0 - ti.max(y, 0.0) / support) ** 2 / support
-            out[along] -= u * u * weight * v[along] / speed
+        if ti.static(wall != FACES):
+            normal = 1 - wall // 2  # the axis across the wall
+            along = 1 - normal
+            y = x[normal] - lower[normal]
+            if ti.static(wall % 2 == 1):
+                y = upper[normal] - x[normal]
+            speed = ti.abs(v[along])
+            if y < support and speed > 0:
+                out[along] -= spread_stress(speed, y, support, nu, closest) * v[along] / speed
     return out
+
+
+@ti.func
+def segment_wall_shear(table: ti.template(), x, v, support, nu, closest):
+    """The acceleration (2,) of a particle at ``x`` moving at ``v`` from the stress of the
+    obstacles' faces (the segments of the :class:`~taichi_sph.core.obstacles.ObstacleTable`
+    ``table``): each face whose line is within ``support`` of ``x``, where the particle's
+    foot on that line lies between the face's ends and no other segment stands between the
+    two (the foot lifted off its face by ``FACE_LIFT`` of the distance, so that the face
+    itself does not count), along the face."""
+    out = ti.Vector.zero(float, 2)
+    for k in range(table.n_segments):
+        a, b = table.a[k], table.b[k]
+        length = (b - a).norm()
+        tangent = (b - a) / length
+        foot_at = (x - a).dot(tangent)
+        y = ti.abs((x - a).dot(table.normal[k]))
+        u_t = v.dot(tangent)
+        if 0.0 <= foot_at <= length and y < support and u_t != 0.0:
+            foot = a + foot_at * tangent
+            if not blocked(table, x, foot + FACE_LIFT * (x - foot), True):
+                stress = spread_stress(ti.abs(u_t), y, support, nu, closest)
+                out -= stress * ti.math.sign(u_t) * tangent
+    return out
+
+
+@ti.func
+def spread_stress(speed, y, support, nu, closest):
+    """``u*^2 w(y)`` (m/s^2 per unit of the spread): the law's stress at speed ``speed`` and
+    distance ``y`` (at least ``closest`` in the law), spread over ``support``."""
+    u = friction_velocity(speed, ti.max(y, closest), nu)
+    weight = 3.0 * (1.0 - ti.max(y, 0.0) / support) ** 2 / support
+    return u * u * weight

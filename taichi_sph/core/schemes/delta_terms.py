@@ -8,7 +8,7 @@ import taichi as ti
 from ..fields import WALL
 from ..sight import blocked, near_obstacle, sees_wall
 from ..solutes import advance_one
-from ..wall_function import box_wall_shear
+from ..wall_function import FACES, box_wall_shear, segment_wall_shear
 from ..wendland import grad_factor_wendland, w_wendland, wendland_pair
 from .delta_gradients import SHIFT_POWER, SHIFT_R, DeltaGradients
 
@@ -51,7 +51,8 @@ class DeltaPairTerms(DeltaGradients):
     @ti.func
     def wall_shear(self, state: ti.template(), params: ti.template(), i, walls: ti.template()):
         """With the ``wall_function`` wall model, fluid particle ``i``'s acceleration from the
-        stress of the tank's walls ``walls`` (:mod:`taichi_sph.core.wall_function`), else 0."""
+        stress of the tank's walls ``walls`` and, where they include ``FACES``, of the
+        obstacles' faces (:mod:`taichi_sph.core.wall_function`), else 0."""
         out = ti.Vector.zero(float, 2)
         if ti.static(self.friction):
             g = state.group[i]
@@ -59,7 +60,11 @@ class DeltaPairTerms(DeltaGradients):
             closest = 0.5 * ti.sqrt(params.wall_volume[None])  # the first row's distance
             lower, upper = params.lower[None], params.upper[None]
             support = self.support(params)
-            out = box_wall_shear(state.x[i], state.v[i], lower, upper, support, nu, closest, walls)
+            x, v = state.x[i], state.v[i]
+            out = box_wall_shear(x, v, lower, upper, support, nu, closest, walls)
+            if ti.static(self.obstacle_walls and FACES in walls):  # noqa: SIM102 (compile-time)
+                if state.near[i]:
+                    out += segment_wall_shear(params.obstacles, x, v, support, nu, closest)
         return out
 
     @ti.func
