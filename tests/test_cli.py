@@ -233,6 +233,18 @@ def test_validate_writes_report_plot_and_fails_on_missed_tolerance(tmp_path, cap
     assert "floor force vs weight" in table and "FAIL" in table and "info" in table
 
 
+def test_validate_without_the_wall_study_runs_the_scenes_wall_model_alone(tmp_path, capsys):
+    start("f32")
+    out = tmp_path / "v"
+    args = ["validate", "hydrostatic", "--resolution", "6", "--out", str(out), "--no-wall-study"]
+    args += ["--schemes", "delta_sph", "--set", "simulation.duration=0.05"]
+    assert cli.main([*args, "--arch", runtime.default_arch()]) in (cli.EXIT_OK, cli.EXIT_UNSTABLE)
+    (delta,) = json.loads((out / "report.json").read_text())["cases"]
+    assert delta["scheme"] == "delta_sph" and delta["wall_models"] == []
+    assert not any(c["name"].endswith(("[no_slip]", "[wall_function]")) for c in delta["checks"])
+    assert any(c["enforced"] for c in delta["checks"])
+
+
 def test_validate_interrupted_keeps_the_runs_it_finished(tmp_path, capsys, monkeypatch):
     """Ctrl-C during the second case run: exit 130, the first run's figures in report.json and
     in the table, and one line naming where it stopped."""

@@ -1,4 +1,5 @@
-"""``python -m taichi_sph validate [CASE...] [--resolution N[,N...]] [--schemes S[,S...]]``.
+"""``python -m taichi_sph validate [CASE...] [--resolution N[,N...]] [--schemes S[,S...]]
+[--no-wall-study]``.
 
 Each case runs with the accurate scheme, whose tolerances are enforced, and with Mueller 2003,
 whose figures are reported beside them (:data:`REPORTED`: the method description's pressure
@@ -64,6 +65,13 @@ def parser() -> argparse.ArgumentParser:
         default=",".join([ENFORCED, *REPORTED]),
         metavar="S[,S...]",
         help=f"schemes to run (default: {ENFORCED}, enforced, and {', '.join(REPORTED)})",
+    )
+    p.add_argument(
+        "--no-wall-study",
+        action="store_true",
+        help=f"run {ENFORCED} with its scene's wall model only, not also with its other wall "
+        "models at the finest resolution (reported for information, about half of the whole "
+        "command's time): the same verdict",
     )
     p.add_argument("--out", type=Path, default=Path("out") / "validate", metavar="DIR")
     add_arch_option(p)
@@ -150,7 +158,8 @@ def main(argv: list[str]) -> int:
                     flush=True,
                 )
                 scene = scenes[case, scheme]
-                result = runners[case](scene, levels, compare_walls=enforced)
+                study = enforced and not args.no_wall_study
+                result = runners[case](scene, levels, compare_walls=study)
                 result["scheme"] = scheme
                 if not enforced:
                     result = reported(result, scheme)
