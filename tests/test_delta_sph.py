@@ -305,20 +305,30 @@ def test_elastic_energy_is_the_work_of_compression(ti_f64):
     assert muller.elastic_energy() is None
 
 
+def free_and_wall_function(seed, obstacles=()):
+    """The same random state of one liquid (speeds up to 3 m/s) with free-slip and with
+    ``wall_function`` walls, accelerations computed: both systems, the positions, velocities
+    and each particle's kinematic viscosity (f64)."""
+    systems = []
+    for model in ("free_slip", "wall_function"):
+        rng = np.random.default_rng(seed)
+        system = random_system(rng, model, 1, obstacles=obstacles, speed=3.0)
+        system.compute_density()
+        system.compute_acceleration()
+        systems.append(system)
+    wall = systems[1]
+    x, v = wall.positions().astype(np.float64), wall.velocities().astype(np.float64)
+    nu = np.full(len(x), groups()[0].viscosity / groups()[0].reference_density)
+    return systems[0], wall, x, v, nu
+
+
 def test_the_wall_function_is_free_slip_and_the_law_of_the_walls_stress(ti_f64):
     """With ``wall_model = "wall_function"`` each fluid particle's acceleration is that of
     free-slip walls plus the oracle's stress of the tank's four walls (particles both in the
     viscous sublayer and in the log law's range: up to 3 m/s in water 50 times as viscous as
     water, the block 15 spacings wide against the tank's left wall); the floor force is free
     slip's plus the floor's stress on the fluid, and the walls' state is free slip's."""
-    systems = {}
-    for model in ("free_slip", "wall_function"):
-        systems[model] = random_system(np.random.default_rng(11), model, n_groups=1, speed=3.0)
-        systems[model].compute_density()
-        systems[model].compute_acceleration()
-    free, wall = systems["free_slip"], systems["wall_function"]
-    x, v = wall.positions().astype(np.float64), wall.velocities().astype(np.float64)
-    nu = np.full(len(x), groups()[0].viscosity / groups()[0].reference_density)
+    free, wall, x, v, nu = free_and_wall_function(seed=11)
     box = ((0.0, 0.0), (0.2, 0.15))
     want = wall_shear(x, v, *box, H, DX, nu)
     assert np.count_nonzero(want[:, 0]) > 20 and np.count_nonzero(want[:, 1]) > 8
@@ -340,15 +350,7 @@ def test_the_wall_function_acts_on_the_obstacles_faces_too(ti_f64):
     the tank's walls: along each face, on both sides of the thin platform, on the particles
     whose foot on the face's line falls within it and that see it; the floor force keeps the
     floor's stress alone."""
-    systems = {}
-    for model in ("free_slip", "wall_function"):
-        rng = np.random.default_rng(5)
-        systems[model] = random_system(rng, model, 1, obstacles=OBSTACLES, speed=3.0)
-        systems[model].compute_density()
-        systems[model].compute_acceleration()
-    free, wall = systems["free_slip"], systems["wall_function"]
-    x, v = wall.positions().astype(np.float64), wall.velocities().astype(np.float64)
-    nu = np.full(len(x), groups()[0].viscosity / groups()[0].reference_density)
+    free, wall, x, v, nu = free_and_wall_function(seed=5, obstacles=OBSTACLES)
     box = ((0.0, 0.0), (0.2, 0.15))
     segments = np.concatenate([o.segments for o in OBSTACLES])
     flags = np.concatenate([[o.box is not None] * len(o.segments) for o in OBSTACLES])
