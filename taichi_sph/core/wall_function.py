@@ -21,16 +21,15 @@ wall) feel a force ``tau`` per unit length of wall, the stress spread over the r
 wall particles' pressure reaches. Each particle estimates ``u*`` from its own ``U`` and ``y``
 (in a logarithmic layer every row gives the same ``u*``), ``nu = mu / rho0`` of its liquid;
 ``y`` is taken as at least half a particle spacing (the first row's distance), so that the
-stress stays finite as a particle nears the wall. An obstacle's face (a segment of it) acts
-in the same way on the particles whose foot on its line falls within it, at their distance
-from its line, along it (:func:`segment_wall_shear`): on both sides of a thin platform, and
-never through another segment. The law is that of a developed turbulent boundary layer in the
-mean: where
-a flow starts from rest along a wall (a released column's first tenths of a second) the real
-layer is laminar and its stress lower, and under a dam-break front, where the layer is young
-and thin, it can be higher; the model sees neither. It spreads the stress over ``2h``, far
-more than a real layer's first second (``sqrt(nu t)``, a millimetre): in ``dam_break`` a film
-a particle or two thick lags on the left wall above the falling column at 0.3 s.
+stress stays finite as a particle nears the wall. An obstacle's face (a segment of it) acts in
+the same way on the particles whose foot on its line falls within it, at their distance from
+its line, along it (:func:`segment_wall_shear`): on both sides of a thin platform, and never
+through another segment. The law is that of a developed turbulent boundary layer in the mean:
+where a flow starts from rest along a wall (a released column's first tenths of a second) the
+real layer is laminar and its stress lower, and under a dam-break front, where the layer is
+young and thin, it can be higher; the model sees neither. It spreads the stress over ``2h``,
+far more than a real layer's first second (``sqrt(nu t)``, a millimetre): in ``dam_break`` a
+film a particle or two thick lags on the left wall above the falling column at 0.3 s.
 """
 
 import taichi as ti
