@@ -238,8 +238,10 @@ def test_validate_without_the_wall_study_runs_the_scenes_wall_model_alone(tmp_pa
     out = tmp_path / "v"
     args = ["validate", "hydrostatic", "--resolution", "6", "--out", str(out), "--no-wall-study"]
     args += ["--schemes", "delta_sph", "--set", "simulation.duration=0.05"]
-    assert cli.main([*args, "--arch", runtime.default_arch()]) in (cli.EXIT_OK, cli.EXIT_UNSTABLE)
+    code = cli.main([*args, "--arch", runtime.default_arch()])
     (delta,) = json.loads((out / "report.json").read_text())["cases"]
+    missed = any(c["enforced"] and not c["passed"] for c in delta["checks"])
+    assert code == (cli.EXIT_UNSTABLE if missed else cli.EXIT_OK)
     assert delta["scheme"] == "delta_sph" and delta["wall_models"] == []
     assert not any(c["name"].endswith(("[no_slip]", "[wall_function]")) for c in delta["checks"])
     assert any(c["enforced"] for c in delta["checks"])
