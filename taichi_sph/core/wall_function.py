@@ -44,7 +44,8 @@ Y_PLUS_MATCH = 11.06
 """``y+`` where the sublayer's ``U+ = y+`` meets the log law (``y+ = ln(y+) / 0.41 + 5.2``)."""
 FLOOR, LID, LEFT, RIGHT, FACES = 0, 1, 2, 3, 4
 """The tank's walls, as :func:`box_wall_shear` numbers them (across the second axis for 0 and
-1, the first for 2 and 3; at the box's upper end for the odd ones), and the obstacles' faces."""
+1, the first for 2 and 3; at the box's upper end for the odd ones), and the obstacles' faces
+(:func:`segment_wall_shear`)."""
 ALL_WALLS = (FLOOR, LID, LEFT, RIGHT, FACES)
 NEWTON_STEPS = 6
 """Newton steps on the log law ``F(u) = u (ln(y u / nu) / KARMAN + LOG_LAW_B) - U = 0``; from
@@ -68,6 +69,12 @@ def friction_velocity(U, y, nu):
     return u
 
 
+def tank_walls(walls: tuple[int, ...]) -> tuple[int, ...]:
+    """The tank's walls among ``walls`` (a tuple of :data:`ALL_WALLS`' members), for
+    :func:`box_wall_shear`: every one but :data:`FACES`."""
+    return tuple(w for w in walls if w != FACES)
+
+
 @ti.func
 def box_wall_shear(x, v, lower, upper, support, nu, closest, walls: ti.template()):
     """The acceleration (2,) of a particle at ``x`` moving at ``v`` from the stress of the
@@ -76,15 +83,14 @@ def box_wall_shear(x, v, lower, upper, support, nu, closest, walls: ti.template(
     least distance used in the law (half a spacing)."""
     out = ti.Vector.zero(float, 2)
     for wall in ti.static(walls):
-        if ti.static(wall != FACES):
-            normal = 1 - wall // 2  # the axis across the wall
-            along = 1 - normal
-            y = x[normal] - lower[normal]
-            if ti.static(wall % 2 == 1):
-                y = upper[normal] - x[normal]
-            speed = ti.abs(v[along])
-            if y < support and speed > 0:
-                out[along] -= spread_stress(speed, y, support, nu, closest) * v[along] / speed
+        normal = 1 - wall // 2  # the axis across the wall
+        along = 1 - normal
+        y = x[normal] - lower[normal]
+        if ti.static(wall % 2 == 1):
+            y = upper[normal] - x[normal]
+        speed = ti.abs(v[along])
+        if y < support and speed > 0:
+            out[along] -= spread_stress(speed, y, support, nu, closest) * v[along] / speed
     return out
 
 
@@ -98,13 +104,12 @@ def segment_wall_shear(table: ti.template(), x, v, support, nu, closest):
     itself does not count), along the face."""
     out = ti.Vector.zero(float, 2)
     for k in range(table.n_segments):
-        a, b = table.a[k], table.b[k]
-        length = (b - a).norm()
-        tangent = (b - a) / length
+        a, b, normal = table.a[k], table.b[k], table.normal[k]
+        tangent = ti.Vector([normal[1], -normal[0]])  # from a to b (the table's normal's turn)
         foot_at = (x - a).dot(tangent)
-        y = ti.abs((x - a).dot(table.normal[k]))
+        y = ti.abs((x - a).dot(normal))
         u_t = v.dot(tangent)
-        if 0.0 <= foot_at <= length and y < support and u_t != 0.0:
+        if 0.0 <= foot_at <= (b - a).dot(tangent) and y < support and u_t != 0.0:
             foot = a + foot_at * tangent
             if not blocked(table, x, foot + FACE_LIFT * (x - foot), True):
                 stress = spread_stress(ti.abs(u_t), y, support, nu, closest)

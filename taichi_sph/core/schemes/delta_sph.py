@@ -30,8 +30,8 @@ With the Wendland C2 function ``W`` (support ``2h``, :mod:`taichi_sph.core.wendl
   W_wf``, and density ``rho0 + p_w / c0^2``; with ``no_slip`` they move, for the viscous
   terms, against the fluid's Shepard velocity (``-sum v_f W / sum W``), with ``free_slip``
   they take no part in them, and with ``wall_function`` neither, but the fluid next to the
-  tank's walls takes a smooth wall's shear stress from the law of the wall
-  (:mod:`taichi_sph.core.wall_function`); obstacles have rows of them behind every face, and
+  tank's walls and the obstacles' faces takes a smooth wall's shear stress from the law of the
+  wall (:mod:`taichi_sph.core.wall_function`); obstacles have rows of them behind every face, and
   no pair interacts through an obstacle (:mod:`taichi_sph.core.sight`);
 - particle shifting, by the particle's own speed (Lind et al. 2012; Skillen et al. 2013) with
   the anti-clustering term of Sun et al. (2017, "delta-plus-SPH")::

@@ -8,7 +8,7 @@ import taichi as ti
 from ..fields import WALL
 from ..sight import blocked, near_obstacle, sees_wall
 from ..solutes import advance_one
-from ..wall_function import FACES, box_wall_shear, segment_wall_shear
+from ..wall_function import FACES, box_wall_shear, segment_wall_shear, tank_walls
 from ..wendland import grad_factor_wendland, w_wendland, wendland_pair
 from .delta_gradients import SHIFT_POWER, SHIFT_R, DeltaGradients
 
@@ -61,7 +61,8 @@ class DeltaPairTerms(DeltaGradients):
             lower, upper = params.lower[None], params.upper[None]
             support = self.support(params)
             x, v = state.x[i], state.v[i]
-            out = box_wall_shear(x, v, lower, upper, support, nu, closest, walls)
+            box = ti.static(tank_walls(walls))
+            out = box_wall_shear(x, v, lower, upper, support, nu, closest, box)
             if ti.static(self.obstacle_walls and FACES in walls):  # noqa: SIM102 (compile-time)
                 if state.near[i]:
                     out += segment_wall_shear(params.obstacles, x, v, support, nu, closest)
