@@ -240,7 +240,9 @@ def test_pressure_term_gradient_on_a_lattice(ti_f64, term, factor):
     system.add_particles(group, x)
     system.compute_density()
     rho = rho0 + slope * (0.5 - x[:, 1]) / k  # p = slope (0.5 - y): grad p = -slope e_y
-    system.state.rho.from_numpy(rho[system.state.pid.to_numpy()[: len(x)]])
+    slots = np.zeros(system.state.rho.shape)  # the fields' read-ahead slots stay zero
+    slots[: len(x)] = rho[system.state.pid.to_numpy()[: len(x)]]
+    system.state.rho.from_numpy(slots)
     system.compute_acceleration()
     centre = np.all(np.abs(x - 0.5) < 0.15, axis=1)
     a_y = system.accelerations()[centre, 1] * rho[centre]

@@ -1,6 +1,7 @@
 """Per-particle state on Taichi fields, declared once in :data:`FIELDS`.
 
-Every per-particle field has ``capacity`` entries; entries ``0 .. n-1`` are live. The spatial
+Every per-particle field has ``capacity`` entries (and :data:`READ_AHEAD` more that stay
+zero); entries ``0 .. n-1`` are live. The spatial
 hash reorders particles by cell each step, so entry ``k`` holds the particle whose stable id
 (its index in order of :meth:`ParticleSystem.add_particles`) is ``pid[k]``.
 
@@ -24,6 +25,11 @@ DIM = 2
 """Spatial dimension; loops over axes use ``ti.static(range(DIM))``."""
 
 VECTOR, REAL, INT = "vector", "real", "int"
+
+READ_AHEAD = 15
+"""Entries every per-particle field holds past its ``capacity``, never written (zero): a
+chunk of the neighbour visitor's chunked walk (:func:`~taichi_sph.core.neighbours.
+for_each_candidate`) reads up to that many past a run's end, the last run's included."""
 
 
 @dataclass(frozen=True)
@@ -106,12 +112,13 @@ class ParticleState:
         blocked = set()
         for feature, names in INTERLEAVED.items():
             if feature in features:
-                builder.dense(ti.i, self.capacity).place(*(getattr(self, n) for n in names))
+                block = builder.dense(ti.i, self.capacity + READ_AHEAD)
+                block.place(*(getattr(self, n) for n in names))
                 blocked.update(names)
         for spec in self.specs:
             for name in [spec.name] + ([spec.name + "_buf"] if spec.sort else []):
                 if name not in blocked:
-                    builder.dense(ti.i, self.capacity).place(getattr(self, name))
+                    builder.dense(ti.i, self.capacity + READ_AHEAD).place(getattr(self, name))
         self._tree = builder.finalize()
         for spec in self.specs:  # the own fields under a second name, which the view keeps
             if spec.sort == "carry":

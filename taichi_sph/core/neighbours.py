@@ -5,11 +5,24 @@ the scheme's support radius of particle ``i`` (``i`` itself included) and, when 
 mirrors the box walls, for every mirror image of a particle; ``acc`` (a local scalar or
 vector, passed by reference) accumulates the task's result. The spatial hash
 (:mod:`taichi_sph.core.hashing`) must have been sorted on ``state.x``.
+
+:func:`for_each_candidate` is the same visitor, walking the cells' runs in chunks of
+``CHUNK`` candidates, for tasks written without branches (PERFORMANCE.md): the compiler then
+turns a chunk into vector code, where a loop of data-dependent length with a test in it stays
+scalar.
 """
 
 import taichi as ti
 
-from .fields import DIM
+from .fields import DIM, READ_AHEAD
+
+CHUNK = READ_AHEAD + 1
+"""Candidates in one chunk of :func:`for_each_candidate`'s walk: a constant trip count, which
+the compiler vectorises whole (16: two vectors of 8 lanes; 8 it unrolls and leaves scalar). A
+chunk reads up to ``CHUNK - 1`` slots past a run's end, which the fields allocate
+(:data:`~taichi_sph.core.fields.READ_AHEAD`)."""
+BEYOND = 1e30
+"""``r2`` (m^2) given to the candidates past a run's end in a chunk: beyond any support."""
 
 
 @ti.func
@@ -24,17 +37,29 @@ def _visit_run(
     flip,
     offset,
     ghost: ti.template(),
+    chunked: ti.template(),
     task: ti.template(),
     acc: ti.template(),
 ):
-    for j in range(begin, end):
-        xj = state.x[j]
-        if ti.static(ghost):
-            xj = flip * xj + offset  # the mirror image of particle j
-        x_ij = xi - xj
-        r2 = x_ij.dot(x_ij)
-        if r2 < r2_max:
-            task(state, params, i, j, x_ij, r2, flip, acc)
+    if ti.static(chunked):  # every candidate, the task masking those outside the support
+        ti.static_assert(not ghost, "the chunked walk has no mirror images")
+        base = begin
+        while base < end:
+            for k in range(CHUNK):
+                j = base + k
+                x_ij = xi - state.x[j]
+                r2 = ti.select(j < end, x_ij.dot(x_ij), BEYOND)
+                task(state, params, i, j, x_ij, r2, flip, acc)
+            base += CHUNK
+    else:
+        for j in range(begin, end):
+            xj = state.x[j]
+            if ti.static(ghost):
+                xj = flip * xj + offset  # the mirror image of particle j
+            x_ij = xi - xj
+            r2 = x_ij.dot(x_ij)
+            if r2 < r2_max:
+                task(state, params, i, j, x_ij, r2, flip, acc)
 
 
 @ti.func
@@ -49,6 +74,7 @@ def _visit_around(
     flip,
     offset,
     ghost: ti.template(),
+    chunked: ti.template(),
     task: ti.template(),
     acc: ti.template(),
 ):
@@ -64,8 +90,9 @@ def _visit_around(
             first = grid.bucket_of(c + ti.Vector([-k, dy]))
             last = first + 2 * k
             end = grid.start[last + 1]
+            begin = grid.start[first]
             _visit_run(
-                state, params, i, xi, r2_max, grid.start[first], end, flip, offset, ghost, task, acc
+                state, params, i, xi, r2_max, begin, end, flip, offset, ghost, chunked, task, acc
             )
     else:
         width = ti.static(2 * k + 1)
@@ -78,9 +105,10 @@ def _visit_around(
                     fresh = False
             seen[s] = b
             if fresh:
-                first = grid.start[b]
-                end = grid.start[b + 1]
-                _visit_run(state, params, i, xi, r2_max, first, end, flip, offset, ghost, task, acc)
+                lo, hi = grid.start[b], grid.start[b + 1]
+                _visit_run(
+                    state, params, i, xi, r2_max, lo, hi, flip, offset, ghost, chunked, task, acc
+                )
 
 
 @ti.func
@@ -132,8 +160,9 @@ def for_each_ghost(
                 offset[a] = 2.0 * wall[a]
         if use:
             query = flip * xi + offset
+            r2_max = reach * reach
             _visit_around(
-                grid, state, params, i, xi, query, reach * reach, flip, offset, True, task, acc
+                grid, state, params, i, xi, query, r2_max, flip, offset, True, False, task, acc
             )
 
 
@@ -155,9 +184,39 @@ def for_each_neighbour(
     reach = scheme.support(params)
     ones = ti.Vector.one(float, DIM)
     zeros = ti.Vector.zero(float, DIM)
-    _visit_around(grid, state, params, i, xi, xi, reach * reach, ones, zeros, False, task, acc)
+    r2_max = reach * reach
+    _visit_around(grid, state, params, i, xi, xi, r2_max, ones, zeros, False, False, task, acc)
     if ti.static(scheme.mirror_walls):
         for_each_ghost(grid, scheme, state, params, i, task, acc)
+
+
+@ti.func
+def for_each_candidate(
+    grid: ti.template(),
+    scheme: ti.template(),
+    state: ti.template(),
+    params: ti.template(),
+    i,
+    task: ti.template(),
+    acc: ti.template(),
+    chunked: ti.template(),
+):
+    """:func:`for_each_neighbour` for a task that masks its own pairs: it adds nothing for
+    ``j == i`` or ``r2 >= R^2``, without a branch. ``chunked`` (a compile-time flag), it is
+    called for every candidate of the cells round ``x_i``, in chunks of ``CHUNK``, with
+    ``r2 = BEYOND`` past a run's end (no mirror images); else as by
+    :func:`for_each_neighbour`. ``chunked`` pays on a CPU where each candidate's task loads
+    its fields straight, not through an index, so that the chunk vectorises."""
+    if ti.static(chunked):
+        ti.static_assert(not scheme.mirror_walls, "the chunked walk has no mirror images")
+        xi = state.x[i]
+        reach = scheme.support(params)
+        ones = ti.Vector.one(float, DIM)
+        zeros = ti.Vector.zero(float, DIM)
+        r2_max = reach * reach
+        _visit_around(grid, state, params, i, xi, xi, r2_max, ones, zeros, False, True, task, acc)
+    else:
+        for_each_neighbour(grid, scheme, state, params, i, task, acc)
 
 
 @ti.func
@@ -177,9 +236,10 @@ def for_each_near_point(
     reach = scheme.support(params)
     ones = ti.Vector.one(float, DIM)
     zeros = ti.Vector.zero(float, DIM)
+    r2_max = reach * reach
     _visit_around(
-        grid, state, params, owner, point, point, reach * reach, ones, zeros, False, task, acc
+        grid, state, params, owner, point, point, r2_max, ones, zeros, False, False, task, acc
     )
 
 
-__all__ = ["for_each_ghost", "for_each_near_point", "for_each_neighbour"]
+__all__ = ["for_each_candidate", "for_each_ghost", "for_each_near_point", "for_each_neighbour"]

@@ -68,9 +68,9 @@ class DeltaGradients:
         slope = (state.rho[j] - state.rho[i]) * vol_grad
         if ti.static(params.solutes):  # the excess over each one's reference
             slope += self.reference_gap(state, params, i, j) * vol_grad
-        if ti.static(self.several_liquids or self.renormalised):  # noqa: SIM102 (compile-time)
-            if wall or state.group[j] != state.group[i]:  # its own liquid's particles only
-                slope = ti.Vector.zero(float, 2)
+        if ti.static(self.several_liquids or self.renormalised):  # its own liquid's only
+            other = wall | (state.group[j] != state.group[i])
+            slope = ti.select(other, ti.Vector.zero(float, 2), slope)
         return slope
 
     @ti.func

@@ -215,7 +215,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         for i in range(n):
             if is_fluid(state, i):
                 acc = ti.Vector.zero(float, self.force_width)
-                for_each_neighbour(grid, self, state, params, i, self.force_term, acc)
+                self.pairs(grid, state, params, i, self.force_term, acc)
                 rho_a = ti.Vector([acc[0], acc[1]])
                 state.a[i] = rho_a / state.rho[i] + self.body_force(params, state.rho[i])
                 state.a[i] += self.wall_shear(state, params, i, ALL_WALLS)
@@ -264,7 +264,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         for i in range(n):
             acc = ti.Vector.zero(float, self.force_width)
             if state.sorted.kind[i] != WALL:
-                for_each_neighbour(grid, self, state.sorted, params, i, self.force_term, acc)
+                self.pairs(grid, state.sorted, params, i, self.force_term, acc)
             if ti.static(params.solutes):
                 self.solute_terms.rate_one(grid, state.sorted, params, i)
             carry_slot(state, i)
@@ -286,7 +286,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         for i in range(n):
             if state.sorted.kind[i] != WALL:
                 drho = ti.cast(0.0, float)
-                for_each_neighbour(grid, self, state.sorted, params, i, self.continuity_term, drho)
+                self.pairs(grid, state.sorted, params, i, self.continuity_term, drho)
                 state.rho[i] += dt * drho
                 state.x[i] += dt * state.v[i] + state.shift[i]
                 self.advance_solute(state, params, i, dt)

@@ -6,18 +6,18 @@ neighbour-visitor body (:func:`~taichi_sph.core.neighbours.for_each_neighbour`).
 import taichi as ti
 
 from ..fields import WALL
-from ..sight import blocked, near_obstacle, sees_wall
 from ..solutes import advance_one
 from ..wall_function import FACES, box_wall_shear, segment_wall_shear, tank_walls
 from ..wendland import grad_factor_wendland, w_wendland, wendland_pair
 from .delta_gradients import SHIFT_POWER, SHIFT_R, DeltaGradients
+from .delta_walk import DeltaPairWalk
 
 VISCOUS_ETA = 0.1
 """``eta`` in smoothing lengths: keeps the viscous pair weights finite for close pairs."""
 
 
 @ti.data_oriented
-class DeltaPairTerms(DeltaGradients):
+class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
     """The pair terms, a base of :class:`~taichi_sph.core.schemes.delta_sph.DeltaSPH` (whose
     static ``no_slip`` and ``shifting`` flags they read)."""
 
@@ -67,31 +67,6 @@ class DeltaPairTerms(DeltaGradients):
                 if state.near[i]:
                     out += segment_wall_shear(params.obstacles, x, v, support, nu, closest)
         return out
-
-    @ti.func
-    def sees(self, state: ti.template(), params: ti.template(), i, j):
-        """Whether particles ``i`` and ``j`` see each other past the obstacles (always in a
-        tank without them): a wall particle of an obstacle only from its face's side."""
-        seen = True
-        if ti.static(self.obstacle_walls):
-            table = params.obstacles
-            face_i, face_j = state.face[i], state.face[j]
-            if face_i.dot(face_i) + face_j.dot(face_j) > 0 or (state.near[i] and state.near[j]):
-                if state.kind[i] == WALL:
-                    seen = sees_wall(table, state.x[j], state.x[i], face_i)
-                elif state.kind[j] == WALL:
-                    seen = sees_wall(table, state.x[i], state.x[j], face_j)
-                else:
-                    seen = not blocked(table, state.x[i], state.x[j], True)
-        return seen
-
-    @ti.func
-    def mark_near(self, state: ti.template(), params: ti.template(), n):
-        """Which particles lie within a support of an obstacle (``state.near``), for
-        :meth:`sees` (with obstacles only)."""
-        if ti.static(self.obstacle_walls):
-            for i in range(n):
-                state.near[i] = near_obstacle(params.obstacles, state.x[i], self.support(params))
 
     @ti.func
     def reference_of(self, state: ti.template(), params: ti.template(), i):
@@ -170,58 +145,53 @@ class DeltaPairTerms(DeltaGradients):
         surface at the last step, the lattice gradient (2), the density gradient (2)].
 
         Each term is written with ``V_j = m_j / rho_j`` (the ``vol`` field) and leaves the
-        common ``1 / rho_i`` to the particle, so that a pair costs one division."""
-        if j != i and self.sees(state, params, i, j):
-            h = params.h[None]
-            r = ti.sqrt(r2)
-            wf = wendland_pair(r, h)
-            grad = wf[1] * x_ij
-            vol_j = state.vol[j]
-            wall = state.kind[j] == WALL
-            p_ij = state.p[i] + state.p[j]
-            if ti.static(self.subtract_hydrostatic):
-                p_ij -= self.background(params, state.x[i]) + self.background(params, state.x[j])
-            s = -p_ij * vol_j * grad
-            viscous = not wall
-            if ti.static(self.no_slip):
-                viscous = True
-            if viscous:
-                gi = state.group[i]
-                v_ij = state.v[i] - state.v[j]
-                inv_soft = 1.0 / (r2 + VISCOUS_ETA * VISCOUS_ETA * h * h)
-                mu = params.viscosity[gi] + params.viscosity[state.group[j]]
-                art = params.alpha[None] * h * params.c0[gi] * params.reference_density[gi]
-                s += (vol_j * inv_soft) * (mu * wf[1] * r2 * v_ij + art * v_ij.dot(x_ij) * grad)
-            div = -vol_j * wf[1] * r2
-            terms = ti.Vector([s[0], s[1], div, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-            if ti.static(self.taylor_shift or self.renormalised):
-                slope = self.density_slope(state, params, i, j, vol_j * grad, wall)
-                terms[8], terms[9] = slope[0], slope[1]
-            if ti.static(self.shifting):
-                ratio = wf[0] / params.w_dx[None]
-                lattice = params.wall_volume[None] * grad  # the lattice's own area, not m / rho
-                if ti.static(params.solids):  # noqa: SIM102 (compile-time)
-                    if wall:
-                        lattice = state.vol[j] * grad  # a solid's: phi dx^2
-                shift = (1.0 + SHIFT_R * ratio**SHIFT_POWER) * lattice
-                surface = 0.0
-                if not wall and state.div[j] < params.fs[None]:
-                    surface = 1.0
-                terms[3], terms[4], terms[5] = shift[0], shift[1], surface
-                terms[6], terms[7] = lattice[0], lattice[1]
-            if ti.static(self.renormalised):
-                # L = sum_j V_j x_ji (x) grad W_ij = -f V_j x_ij (x) x_ij, over the same
-                # neighbours as the slope
-                weight = -wf[1] * vol_j
-                if wall or state.group[j] != state.group[i]:
-                    weight = 0.0
-                for k in ti.static(range(10)):
-                    acc[k] += terms[k]
-                acc[10] += weight * x_ij[0] * x_ij[0]
-                acc[11] += weight * x_ij[0] * x_ij[1]
-                acc[12] += weight * x_ij[1] * x_ij[1]
-            else:
-                acc += terms
+        common ``1 / rho_i`` to the particle, so that a pair costs one division. Written
+        without branches, every load first and ``ti.select`` for the rest (a masked task of
+        :func:`~taichi_sph.core.neighbours.for_each_candidate`)."""
+        h = params.h[None]
+        wf = wendland_pair(ti.sqrt(r2), h)
+        grad = wf[1] * x_ij
+        vol_j = state.vol[j]
+        wall = state.kind[j] == WALL
+        gi, gj = state.group[i], state.group[j]
+        p_ij = state.p[i] + state.p[j]
+        if ti.static(self.subtract_hydrostatic):
+            p_ij -= self.background(params, state.x[i]) + self.background(params, state.x[j])
+        s = -p_ij * vol_j * grad
+        v_ij = state.v[i] - state.v[j]
+        inv_soft = 1.0 / (r2 + VISCOUS_ETA * VISCOUS_ETA * h * h)
+        mu = 2.0 * params.viscosity[gi]
+        if ti.static(self.several_liquids):
+            mu = params.viscosity[gi] + params.viscosity[gj]
+        art = params.alpha[None] * h * params.c0[gi] * params.reference_density[gi]
+        viscous = (vol_j * inv_soft) * (mu * wf[1] * r2 * v_ij + art * v_ij.dot(x_ij) * grad)
+        if ti.static(not self.no_slip):  # free slip: the walls take no part
+            viscous = ti.select(wall, ti.Vector.zero(float, 2), viscous)
+        s += viscous
+        terms = ti.Vector.zero(float, self.force_width)
+        terms[0], terms[1], terms[2] = s[0], s[1], -vol_j * wf[1] * r2  # ..., div r
+        if ti.static(self.taylor_shift or self.renormalised):
+            slope = self.density_slope(state, params, i, j, vol_j * grad, wall)
+            terms[8], terms[9] = slope[0], slope[1]
+        if ti.static(self.shifting):
+            ratio = wf[0] / params.w_dx[None]
+            lattice = params.wall_volume[None] * grad  # the lattice's own area, not m / rho
+            if ti.static(params.solids):  # a solid's: phi dx^2
+                lattice = ti.select(wall, vol_j * grad, lattice)
+            shift = (1.0 + SHIFT_R * ratio**SHIFT_POWER) * lattice
+            surface = ti.select((state.div[j] < params.fs[None]) & (not wall), 1.0, 0.0)
+            terms[3], terms[4], terms[5] = shift[0], shift[1], surface
+            terms[6], terms[7] = lattice[0], lattice[1]
+        if ti.static(self.renormalised):
+            # L = sum_j V_j x_ji (x) grad W_ij = -f V_j x_ij (x) x_ij, over the same
+            # neighbours as the slope
+            weight = ti.select(wall | (gj != gi), 0.0, -wf[1] * vol_j)
+            terms[10] = weight * x_ij[0] * x_ij[0]
+            terms[11] = weight * x_ij[0] * x_ij[1]
+            terms[12] = weight * x_ij[1] * x_ij[1]
+        keep = self.keeps(state, params, i, j, r2)
+        for k in ti.static(range(self.force_width)):
+            acc[k] += ti.select(keep, terms[k], 0.0)
 
     @ti.func
     def continuity_term(
@@ -235,47 +205,41 @@ class DeltaPairTerms(DeltaGradients):
         ``m_j = rho_j V_j`` for fluid and wall particles alike; with several liquids, a
         neighbour of another liquid or a wall counts as ``rho_i V_j`` (each liquid keeps its
         own density across an interface: Hu & Adams 2006, Grenier et al. 2009), since ``c0^2``
-        times the density jump would otherwise drown the buoyancy that drives the flow."""
-        if j != i and self.sees(state, params, i, j):
-            h = params.h[None]
-            v_ij = state.v_live[i]
-            fluid = state.kind[j] != WALL
-            if fluid:
-                v_ij -= state.v_live[j]
-            if ti.static(self.moving_shift):  # noqa: SIM102 (the pair's whole motion)
-                if params.half_dt[None] > 0:  # (a rate at an instant has no step)
-                    moved = state.shift[i]
-                    if fluid:
-                        moved -= state.shift[j]
-                    v_ij += moved / (2.0 * params.half_dt[None])
-            half = x_ij + params.half_dt[None] * v_ij
-            f = grad_factor_wendland(ti.sqrt(half.dot(half)), h)
-            vol_j = state.vol[j]
-            gi = state.group[i]
-            rho_j = state.rho[j]
-            gap = self.reference_gap(state, params, i, j)
-            if ti.static(params.solutes):  # a neighbour's excess over its rho0 (1 + beta C)
-                if fluid:
-                    rho_j += gap
-                elif params.solid[state.group[j]] != 0:
-                    rho_j = state.rho[i]  # a solid, by its area phi dx^2
-            if ti.static(self.several_liquids):  # noqa: SIM102 (compile-time)
-                if not fluid or state.group[j] != gi:
-                    rho_j = state.rho[i]  # another liquid, or a wall: by its volume
-            rate = rho_j * vol_j * v_ij.dot(half)
-            if fluid and state.group[j] == gi:  # density diffusion, within one liquid
-                c0 = params.c0[gi]
-                jump = state.rho[i] - state.rho[j] - gap  # of the excesses over the references
-                hydro = params.reference_density[gi] / (c0 * c0) * params.gravity[None].dot(half)
-                diff = 2.0 * (jump - hydro)  # less the hydrostatic difference
-                if ti.static(self.renormalised):  # less the linear part of the field
-                    cut = True
-                    if ti.static(self.cut):  # only where the free surface cuts a support
-                        cut = min(state.div[i], state.div[j]) < params.cut_div[None]
-                    if cut:
-                        diff = 2.0 * jump - (state.grad_rho[i] + state.grad_rho[j]).dot(half)
-                rate += params.delta[None] * h * c0 * vol_j * diff
-            acc += f * rate
+        times the density jump would otherwise drown the buoyancy that drives the flow.
+        Without branches, as :meth:`force_term`."""
+        h = params.h[None]
+        fluid = state.kind[j] != WALL
+        zero = ti.Vector.zero(float, 2)
+        v_ij = state.v_live[i] - ti.select(fluid, state.v_live[j], zero)
+        if ti.static(self.moving_shift):  # the pair's whole motion
+            half_dt = params.half_dt[None]  # (a rate at an instant has no step)
+            moved = state.shift[i] - ti.select(fluid, state.shift[j], zero)
+            v_ij += ti.select(half_dt > 0, moved / (2.0 * ti.max(half_dt, 1e-30)), zero)
+        half = x_ij + params.half_dt[None] * v_ij
+        f = grad_factor_wendland(ti.sqrt(half.dot(half)), h)
+        vol_j = state.vol[j]
+        gi, gj = state.group[i], state.group[j]
+        rho_j = state.rho[j]
+        gap = self.reference_gap(state, params, i, j)
+        if ti.static(params.solutes):  # a neighbour's excess over its rho0 (1 + beta C)
+            solid = params.solid[gj] != 0  # a solid, by its area phi dx^2
+            rho_j = ti.select(fluid, rho_j + gap, ti.select(solid, state.rho[i], rho_j))
+        if ti.static(self.several_liquids):  # another liquid, or a wall: by its volume
+            rho_j = ti.select((not fluid) | (gj != gi), state.rho[i], rho_j)
+        rate = rho_j * vol_j * v_ij.dot(half)
+        c0 = params.c0[gi]  # density diffusion, within one liquid:
+        jump = state.rho[i] - state.rho[j] - gap  # of the excesses over the references
+        hydro = params.reference_density[gi] / (c0 * c0) * params.gravity[None].dot(half)
+        diff = 2.0 * (jump - hydro)  # less the hydrostatic difference
+        if ti.static(self.renormalised):  # less the linear part of the field
+            cut = True
+            if ti.static(self.cut):  # only where the free surface cuts a support
+                cut = ti.min(state.div[i], state.div[j]) < params.cut_div[None]
+            linear = (state.grad_rho[i] + state.grad_rho[j]).dot(half)
+            diff = ti.select(cut, 2.0 * jump - linear, diff)
+        diffusion = params.delta[None] * h * c0 * vol_j * diff
+        rate += ti.select(fluid & (gj == gi), diffusion, 0.0)
+        acc += ti.select(self.keeps(state, params, i, j, r2), f * rate, 0.0)
 
     @ti.func
     def floor_term(

@@ -1,0 +1,70 @@
+"""Which pairs of delta-SPH particles count, and how a particle's pairs are walked: the
+chunked walk of :func:`~taichi_sph.core.neighbours.for_each_candidate` where the pair terms
+vectorise (PERFORMANCE.md), in sight of each other past the obstacles
+(:mod:`taichi_sph.core.sight`), inside the support."""
+
+import taichi as ti
+
+from ..fields import WALL
+from ..neighbours import for_each_candidate
+from ..sight import blocked, near_obstacle, sees_wall
+
+
+@ti.data_oriented
+class DeltaPairWalk:
+    """A base of :class:`~taichi_sph.core.schemes.delta_terms.DeltaPairTerms` (whose static
+    ``several_liquids`` and ``obstacle_walls`` flags it reads)."""
+
+    def chunked(self, params) -> bool:
+        """Whether the pair terms take the chunked walk (:func:`~taichi_sph.core.neighbours.
+        for_each_candidate`): on a CPU, for one liquid without solutes or obstacles, whose
+        terms load every field straight (several liquids load through their groups, and
+        the sight test loops over the obstacles' segments: both stay scalar)."""
+        several = self.several_liquids or params.solutes or self.obstacle_walls
+        return ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64) and not several
+
+    @ti.func
+    def pairs(
+        self,
+        grid: ti.template(),
+        state: ti.template(),
+        params: ti.template(),
+        i,
+        task: ti.template(),
+        acc: ti.template(),
+    ):
+        """``task``'s sum over particle ``i``'s pairs, in :meth:`chunked`'s walk."""
+        chunked = ti.static(self.chunked(params))
+        for_each_candidate(grid, self, state, params, i, task, acc, chunked)
+
+    @ti.func
+    def keeps(self, state: ti.template(), params: ti.template(), i, j, r2):
+        """Whether pair ``j`` counts for particle ``i``: another particle, inside the support,
+        in sight."""
+        support = self.support(params)
+        return (r2 < support * support) & (j != i) & self.sees(state, params, i, j)
+
+    @ti.func
+    def sees(self, state: ti.template(), params: ti.template(), i, j):
+        """Whether particles ``i`` and ``j`` see each other past the obstacles (always in a
+        tank without them): a wall particle of an obstacle only from its face's side."""
+        seen = True
+        if ti.static(self.obstacle_walls):
+            table = params.obstacles
+            face_i, face_j = state.face[i], state.face[j]
+            if face_i.dot(face_i) + face_j.dot(face_j) > 0 or (state.near[i] and state.near[j]):
+                if state.kind[i] == WALL:
+                    seen = sees_wall(table, state.x[j], state.x[i], face_i)
+                elif state.kind[j] == WALL:
+                    seen = sees_wall(table, state.x[i], state.x[j], face_j)
+                else:
+                    seen = not blocked(table, state.x[i], state.x[j], True)
+        return seen
+
+    @ti.func
+    def mark_near(self, state: ti.template(), params: ti.template(), n):
+        """Which particles lie within a support of an obstacle (``state.near``), for
+        :meth:`sees` (with obstacles only)."""
+        if ti.static(self.obstacle_walls):
+            for i in range(n):
+                state.near[i] = near_obstacle(params.obstacles, state.x[i], self.support(params))
