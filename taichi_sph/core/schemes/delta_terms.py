@@ -139,6 +139,18 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
     def force_term(
         self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
     ):
+        """:meth:`force_pair` of the pairs that count (:meth:`add_pair`)."""
+        self.add_pair(state, params, i, j, x_ij, r2, self.force_pair, acc)
+
+    @ti.func
+    def continuity_term(
+        self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+    ):
+        """:meth:`continuity_pair` of the pairs that count (:meth:`add_pair`)."""
+        self.add_pair(state, params, i, j, x_ij, r2, self.continuity_pair, acc)
+
+    @ti.func
+    def force_pair(self, state: ti.template(), params: ti.template(), i, j, x_ij, r2):
         """For fluid particle ``i``: pair ``j``'s share of [``rho_i`` times its acceleration
         less gravity (pressure, the liquid's viscosity, the artificial viscosity; walls by
         their extrapolated state) (2), div r, the shifting sum (2), 1 if ``j`` was at the free
@@ -146,8 +158,8 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
 
         Each term is written with ``V_j = m_j / rho_j`` (the ``vol`` field) and leaves the
         common ``1 / rho_i`` to the particle, so that a pair costs one division. Written
-        without branches, every load first and ``ti.select`` for the rest (a masked task of
-        :func:`~taichi_sph.core.neighbours.for_each_candidate`)."""
+        without branches, every load first and ``ti.select`` for the rest, so that the
+        chunked walk vectorises it (:meth:`chunked`)."""
         h = params.h[None]
         wf = wendland_pair(ti.sqrt(r2), h)
         grad = wf[1] * x_ij
@@ -158,16 +170,13 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         if ti.static(self.subtract_hydrostatic):
             p_ij -= self.background(params, state.x[i]) + self.background(params, state.x[j])
         s = -p_ij * vol_j * grad
-        v_ij = state.v[i] - state.v[j]
-        inv_soft = 1.0 / (r2 + VISCOUS_ETA * VISCOUS_ETA * h * h)
-        mu = 2.0 * params.viscosity[gi]
-        if ti.static(self.several_liquids):
-            mu = params.viscosity[gi] + params.viscosity[gj]
-        art = params.alpha[None] * h * params.c0[gi] * params.reference_density[gi]
-        viscous = (vol_j * inv_soft) * (mu * wf[1] * r2 * v_ij + art * v_ij.dot(x_ij) * grad)
-        if ti.static(not self.no_slip):  # free slip: the walls take no part
-            viscous = ti.select(wall, ti.Vector.zero(float, 2), viscous)
-        s += viscous
+        if ti.static(self.no_slip):
+            s += self.viscous_pair(state, params, i, j, x_ij, r2, wf[1], grad, vol_j)
+        elif ti.static(self.chunked(params)):  # free slip: the walls take no part
+            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, wf[1], grad, vol_j)
+            s += ti.select(wall, ti.Vector.zero(float, 2), viscous)
+        elif not wall:  # (a scalar loop skips the arithmetic)
+            s += self.viscous_pair(state, params, i, j, x_ij, r2, wf[1], grad, vol_j)
         terms = ti.Vector.zero(float, self.force_width)
         terms[0], terms[1], terms[2] = s[0], s[1], -vol_j * wf[1] * r2  # ..., div r
         if ti.static(self.taylor_shift or self.renormalised):
@@ -189,14 +198,26 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
             terms[10] = weight * x_ij[0] * x_ij[0]
             terms[11] = weight * x_ij[0] * x_ij[1]
             terms[12] = weight * x_ij[1] * x_ij[1]
-        keep = self.keeps(state, params, i, j, r2)
-        for k in ti.static(range(self.force_width)):
-            acc[k] += ti.select(keep, terms[k], 0.0)
+        return terms
 
     @ti.func
-    def continuity_term(
-        self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
+    def viscous_pair(
+        self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, f, grad, vol_j
     ):
+        """:meth:`force_pair`'s viscous terms, the liquid's and the artificial (``f = F(r)``
+        of the Wendland function, ``grad = f x_ij``)."""
+        h = params.h[None]
+        gi = state.group[i]
+        v_ij = state.v[i] - state.v[j]
+        inv_soft = 1.0 / (r2 + VISCOUS_ETA * VISCOUS_ETA * h * h)
+        mu = 2.0 * params.viscosity[gi]
+        if ti.static(self.several_liquids):
+            mu = params.viscosity[gi] + params.viscosity[state.group[j]]
+        art = params.alpha[None] * h * params.c0[gi] * params.reference_density[gi]
+        return (vol_j * inv_soft) * (mu * f * r2 * v_ij + art * v_ij.dot(x_ij) * grad)
+
+    @ti.func
+    def continuity_pair(self, state: ti.template(), params: ti.template(), i, j, x_ij, r2):
         """For fluid particle ``i``: pair ``j``'s share of its density rate at the half step,
         with the velocities just kicked (``v_live``; a wall's own is zero) and the pair's
         separation at the half step, ``x_ij + v_ij dt / 2`` (the midpoint rule, second order;
@@ -206,7 +227,7 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         neighbour of another liquid or a wall counts as ``rho_i V_j`` (each liquid keeps its
         own density across an interface: Hu & Adams 2006, Grenier et al. 2009), since ``c0^2``
         times the density jump would otherwise drown the buoyancy that drives the flow.
-        Without branches, as :meth:`force_term`."""
+        Without branches, as :meth:`force_pair`."""
         h = params.h[None]
         fluid = state.kind[j] != WALL
         zero = ti.Vector.zero(float, 2)
@@ -239,7 +260,7 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
             diff = ti.select(cut, 2.0 * jump - linear, diff)
         diffusion = params.delta[None] * h * c0 * vol_j * diff
         rate += ti.select(fluid & (gj == gi), diffusion, 0.0)
-        acc += ti.select(self.keeps(state, params, i, j, r2), f * rate, 0.0)
+        return f * rate
 
     @ti.func
     def floor_term(

@@ -38,6 +38,29 @@ class DeltaPairWalk:
         for_each_candidate(grid, self, state, params, i, task, acc, chunked)
 
     @ti.func
+    def add_pair(
+        self,
+        state: ti.template(),
+        params: ti.template(),
+        i,
+        j,
+        x_ij,
+        r2,
+        pair: ti.template(),
+        acc: ti.template(),
+    ):
+        """``acc += pair(state, params, i, j, x_ij, r2)`` where pair ``j`` counts for particle
+        ``i`` (:meth:`keeps`): without a branch in the chunked walk, where every candidate
+        computes it and the vectors select; else behind one, which skips the pair's
+        arithmetic (the visitor has tested the support)."""
+        if ti.static(self.chunked(params)):
+            keep = self.keeps(state, params, i, j, r2)
+            acc += ti.select(keep, pair(state, params, i, j, x_ij, r2), 0.0)
+        else:
+            if j != i and self.sees(state, params, i, j):  # noqa: SIM102 (a compile-time else)
+                acc += pair(state, params, i, j, x_ij, r2)
+
+    @ti.func
     def keeps(self, state: ti.template(), params: ti.template(), i, j, r2):
         """Whether pair ``j`` counts for particle ``i``: another particle, inside the support,
         in sight."""
