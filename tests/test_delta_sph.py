@@ -7,6 +7,7 @@ import taichi as ti
 from oracle_delta import face_shear, friction_velocity, rates, wall_shear, wendland
 
 from taichi_sph import LiquidGroup, ParticleSystem
+from taichi_sph.core import runtime
 from taichi_sph.core.fields import WALL
 from taichi_sph.core.obstacles import Obstacle
 
@@ -199,6 +200,8 @@ def test_renormalised_diffusion_vanishes_on_a_linear_density_field_to_the_free_s
         ("free_slip", False, (), "renormalised", 1),
         ("no_slip", False, (), "renormalised", 2),
         ("free_slip", False, (), "surface_renormalised", 2),
+        ("free_slip", False, (), "surface_renormalised", 1),
+        ("no_slip", True, (), "hydrostatic", 1),
     ],
 )
 def test_rates_and_wall_states_match_the_oracle(
@@ -209,7 +212,9 @@ def test_rates_and_wall_states_match_the_oracle(
     hydrostatic pressure of the lighter liquid under the lid subtracted; with obstacles of
     wall particles, which no pair sees through; with the renormalised diffusion, for one
     liquid, whose density gradient takes the walls in, and for two; with it only in the
-    pairs where the free surface cuts a support, for two)."""
+    pairs where the free surface cuts a support, for two and for one). One liquid without
+    obstacles takes the chunked walk on a CPU (its pair terms vectorised), the rest the
+    scalar walk."""
     options = {"subtract_hydrostatic": True} if subtract else {}
     options["diffusion"] = diffusion
     renormalised = diffusion != "hydrostatic"
@@ -217,6 +222,8 @@ def test_rates_and_wall_states_match_the_oracle(
     system = random_system(rng, wall_model, n_groups, options=options, obstacles=obstacles)
     system.compute_density()  # pressures, volumes and the walls' states
     system.compute_acceleration()
+    on_cpu = runtime.current().arch in ("cpu", "x64", "arm64")
+    assert system.scheme.chunked(system.params) == (on_cpu and n_groups == 1 and not obstacles)
     if system.scheme.cut:
         with_divergence(system).compute_density()
         system.compute_acceleration()
