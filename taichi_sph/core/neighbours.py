@@ -167,6 +167,26 @@ def for_each_ghost(
 
 
 @ti.func
+def _visit_own(
+    grid: ti.template(),
+    scheme: ti.template(),
+    state: ti.template(),
+    params: ti.template(),
+    i,
+    chunked: ti.template(),
+    task: ti.template(),
+    acc: ti.template(),
+):
+    """The particles (not their mirror images) round particle ``i``."""
+    xi = state.x[i]
+    reach = scheme.support(params)
+    ones = ti.Vector.one(float, DIM)
+    zeros = ti.Vector.zero(float, DIM)
+    r2_max = reach * reach
+    _visit_around(grid, state, params, i, xi, xi, r2_max, ones, zeros, False, chunked, task, acc)
+
+
+@ti.func
 def for_each_neighbour(
     grid: ti.template(),
     scheme: ti.template(),
@@ -180,12 +200,7 @@ def for_each_neighbour(
     (``i`` itself included) with ``r2 = |x_ij|^2 < R^2``, ``R = scheme.support(params)``, and,
     when ``scheme.mirror_walls``, for every ghost image of a particle (``x_ij`` then points
     from the image, and ``flip`` mirrors ``v_j``; it is all ones for real neighbours)."""
-    xi = state.x[i]
-    reach = scheme.support(params)
-    ones = ti.Vector.one(float, DIM)
-    zeros = ti.Vector.zero(float, DIM)
-    r2_max = reach * reach
-    _visit_around(grid, state, params, i, xi, xi, r2_max, ones, zeros, False, False, task, acc)
+    _visit_own(grid, scheme, state, params, i, False, task, acc)
     if ti.static(scheme.mirror_walls):
         for_each_ghost(grid, scheme, state, params, i, task, acc)
 
@@ -201,20 +216,15 @@ def for_each_candidate(
     acc: ti.template(),
     chunked: ti.template(),
 ):
-    """:func:`for_each_neighbour` for a task that masks its own pairs: it adds nothing for
-    ``j == i`` or ``r2 >= R^2``, without a branch. ``chunked`` (a compile-time flag), it is
-    called for every candidate of the cells round ``x_i``, in chunks of ``CHUNK``, with
-    ``r2 = BEYOND`` past a run's end (no mirror images); else as by
-    :func:`for_each_neighbour`. ``chunked`` pays on a CPU where each candidate's task loads
-    its fields straight, not through an index, so that the chunk vectorises."""
+    """:func:`for_each_neighbour` for a task that masks its own pairs, adding nothing for
+    ``j == i`` or ``r2 >= R^2`` without a branch. With ``chunked`` (a compile-time flag) the
+    task is called for every candidate in the cells round ``x_i``, in chunks of ``CHUNK``,
+    with ``r2 = BEYOND`` past a run's end, and for no mirror images; without it, as by
+    :func:`for_each_neighbour`. The chunks pay on a CPU, where they vectorise if the task
+    loads its fields straight, not through an index."""
     if ti.static(chunked):
         ti.static_assert(not scheme.mirror_walls, "the chunked walk has no mirror images")
-        xi = state.x[i]
-        reach = scheme.support(params)
-        ones = ti.Vector.one(float, DIM)
-        zeros = ti.Vector.zero(float, DIM)
-        r2_max = reach * reach
-        _visit_around(grid, state, params, i, xi, xi, r2_max, ones, zeros, False, True, task, acc)
+        _visit_own(grid, scheme, state, params, i, True, task, acc)
     else:
         for_each_neighbour(grid, scheme, state, params, i, task, acc)
 
