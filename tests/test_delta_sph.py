@@ -24,13 +24,15 @@ def groups():
     ]
 
 
-def random_system(rng, wall_model, n_groups=2, options=None, obstacles=(), speed=0.3):
-    """A jittered block in a small tank, random velocities (each component's spread
-    ``speed``) and densities (by restore); none inside a box obstacle."""
+def random_system(
+    rng, wall_model, n_groups=2, options=None, obstacles=(), speed=0.3, upper=(0.2, 0.15)
+):
+    """A jittered block in a small tank (``upper``: its far corner), random velocities (each
+    component's spread ``speed``) and densities (by restore); none inside a box obstacle."""
     system = ParticleSystem(
         obstacles=obstacles,
         options=options,
-        domain=((0.0, 0.0), (0.2, 0.15)),
+        domain=((0.0, 0.0), upper),
         smoothing_length=H,
         groups=groups()[:n_groups],
         gravity=GRAVITY,
@@ -223,6 +225,7 @@ def test_rates_and_wall_states_match_the_oracle(
     system.compute_density()  # pressures, volumes and the walls' states
     system.compute_acceleration()
     on_cpu = runtime.current().arch in ("cpu", "x64", "arm64")
+    assert system.params.dense_cells  # a small tank: a bucket a cell
     assert system.scheme.chunked(system.params) == (on_cpu and n_groups == 1 and not obstacles)
     if system.scheme.cut:
         with_divergence(system).compute_density()
@@ -252,6 +255,24 @@ def test_rates_and_wall_states_match_the_oracle(
         blind = oracle_for(system, sight=False)
         assert relative(system.accelerations(), blind["a"]) > 0.05
         assert relative(walls["p"], blind["pw"]) > 0.05
+
+
+def test_the_chunked_walk_gives_the_scalar_walks_sums(ti_f64):
+    """The same random block of one liquid in the small tank (a dense hash: the chunked walk
+    on a CPU) and in a tank 10 times as long and as high (shared buckets: the scalar walk),
+    whose far walls are out of its reach: the same accelerations and density rates, to the
+    order of their sums."""
+    small = random_system(np.random.default_rng(5), "free_slip", 1)
+    large = random_system(np.random.default_rng(5), "free_slip", 1, upper=(2.0, 1.5))
+    on_cpu = runtime.current().arch in ("cpu", "x64", "arm64")
+    assert small.params.dense_cells and not large.params.dense_cells
+    assert small.scheme.chunked(small.params) == on_cpu
+    assert not large.scheme.chunked(large.params)
+    for system in (small, large):
+        system.compute_density()
+        system.compute_acceleration()
+    assert relative(small.accelerations(), large.accelerations()) < 1e-10
+    assert relative(density_rates(small), density_rates(large)) < 1e-10
 
 
 def test_shifts_in_the_continuity_keep_the_volumes_to_the_particle_spacing(ti_f32):

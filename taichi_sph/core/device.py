@@ -60,6 +60,7 @@ class DeviceState:
         self.grid = SpatialHash(capacity, self.lower, self.upper, cell, scheme.cells_per_support)
         self.obstacles = ObstacleTable(obstacles, self.h)
         self.params.obstacles = self.obstacles  # for pair terms that look past obstacles
+        self.params.dense_cells = self.grid.dense  # whether a row of cells is one run
         self.hash_current = False
         self.version = 0
         self._cache: tuple[int, dict] | None = None

@@ -7,8 +7,10 @@ from the groups (:meth:`~taichi_sph.core.schemes.base.Scheme.derived_columns`). 
 the smoothing length ``h`` (m), ``gravity`` (m/s^2), the box ``lower`` and ``upper`` (m) and
 the solute Laplacian's ``laplacian_scale``; ``obstacles``, the system's
 :class:`~taichi_sph.core.obstacles.ObstacleTable` (set by its device state), for pair terms
-that must not see through an obstacle (:mod:`taichi_sph.core.sight`). ``n_groups``,
-``solutes`` and ``solids`` are fixed at construction and compiled in. Everything is written
+that must not see through an obstacle (:mod:`taichi_sph.core.sight`), and ``dense_cells``,
+whether the system's spatial hash is dense (set by its device state), for the neighbour
+visitor's chunked walk. ``n_groups``, ``solutes`` and ``solids`` are fixed at construction
+and compiled in. Everything is written
 by :meth:`Parameters.load` in one kernel launch.
 """
 
@@ -39,6 +41,7 @@ class Parameters:
         self.n_groups = len(groups)
         self.solids = any(g.solid for g in groups)
         self.solutes = self.solids or any(g.has_solutes for g in groups)
+        self.dense_cells = False  # set by the device state from its spatial hash
         first = (*MECHANICS, *derived)
         rest = [n for n in LiquidGroup.table_columns() if n not in (*first, *SOLUTE_COLUMNS)]
         blocks = (first, SOLUTE_COLUMNS, tuple(rest))

@@ -19,9 +19,13 @@ class DeltaPairWalk:
         """Whether the pair terms take the chunked walk (:func:`~taichi_sph.core.neighbours.
         for_each_candidate`): on a CPU, for one liquid without solutes or obstacles, whose
         terms load every field straight (several liquids load through their groups, and
-        the sight test loops over the obstacles' segments: both stay scalar)."""
+        the sight test loops over the obstacles' segments: both stay scalar), and where the
+        spatial hash is dense (``params.dense_cells``), so that a row of five cells is one
+        run; in shared buckets each cell is a run of about two candidates, and a chunk of
+        them computed 16 (a validation's tank, 12,800 particles: 37 ms a step against 15)."""
         several = self.several_liquids or params.solutes or self.obstacle_walls
-        return ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64) and not several
+        cpu = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
+        return cpu and params.dense_cells and not several
 
     @ti.func
     def pairs(
