@@ -21,8 +21,8 @@ class DeltaPairWalk:
         terms load every field straight (several liquids load through their groups, and
         the sight test loops over the obstacles' segments: both stay scalar), and where the
         spatial hash is dense (``params.dense_cells``), so that a row of five cells is one
-        run; in shared buckets each cell is a run of about two candidates, and a chunk of
-        them computed 16 (a validation's tank, 12,800 particles: 37 ms a step against 15)."""
+        run; in shared buckets each cell is a run of about two candidates, of which a chunk
+        computes 16 (the Lobovsky tank's 12,800 particles stepped 2.4 times slower so)."""
         several = self.several_liquids or params.solutes or self.obstacle_walls
         cpu = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
         return cpu and params.dense_cells and not several
