@@ -1,7 +1,9 @@
 """The pair terms of delta-SPH (:mod:`taichi_sph.core.schemes.delta_sph` has the
 equations): what each neighbour ``j`` adds to a wall particle's extrapolated state, to a fluid
 particle's acceleration, free-surface and shifting sums, and to its density rate. Each is a
-neighbour-visitor body (:func:`~taichi_sph.core.neighbours.for_each_neighbour`)."""
+neighbour-visitor body: the wall's of :func:`~taichi_sph.core.neighbours.for_each_neighbour`,
+the force's and the continuity's of :func:`~taichi_sph.core.neighbours.for_each_candidate`
+(through :meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs`)."""
 
 import taichi as ti
 
