@@ -9,6 +9,7 @@ from oracle_delta import face_shear, friction_velocity, rates, wall_shear, wendl
 from taichi_sph import LiquidGroup, ParticleSystem
 from taichi_sph.core import runtime
 from taichi_sph.core.fields import WALL
+from taichi_sph.core.neighbours import CHUNK
 from taichi_sph.core.obstacles import Obstacle
 
 TOLERANCE = {"f32": 1e-4, "f64": 1e-10}
@@ -25,10 +26,18 @@ def groups():
 
 
 def random_system(
-    rng, wall_model, n_groups=2, options=None, obstacles=(), speed=0.3, upper=(0.2, 0.15)
+    rng,
+    wall_model,
+    n_groups=2,
+    options=None,
+    obstacles=(),
+    speed=0.3,
+    upper=(0.2, 0.15),
+    crowd=1,
 ):
     """A jittered block in a small tank (``upper``: its far corner), random velocities (each
-    component's spread ``speed``) and densities (by restore); none inside a box obstacle."""
+    component's spread ``speed``) and densities (by restore); none inside a box obstacle;
+    ``crowd`` times as many particles a spacing (of the same mass: a crowd, not a liquid)."""
     system = ParticleSystem(
         obstacles=obstacles,
         options=options,
@@ -40,9 +49,10 @@ def random_system(
         particle_spacing=DX,
         wall_model=wall_model,
     )
-    xs, ys = np.meshgrid((np.arange(16) + 0.5) * DX, (np.arange(10) + 0.5) * DX)
-    x = np.stack([xs.ravel(), ys.ravel()], 1) + rng.uniform(-0.2, 0.2, (160, 2)) * DX
-    label = (x[:, 0] > 0.08).astype(int) if n_groups == 2 else np.zeros(160, int)
+    dx = DX / crowd
+    xs, ys = np.meshgrid((np.arange(16 * crowd) + 0.5) * dx, (np.arange(10 * crowd) + 0.5) * dx)
+    x = np.stack([xs.ravel(), ys.ravel()], 1) + rng.uniform(-0.2, 0.2, (xs.size, 2)) * dx
+    label = (x[:, 0] > 0.08).astype(int) if n_groups == 2 else np.zeros(len(x), int)
     for obstacle in obstacles:
         label[obstacle.contains(x)] = -1
     for g in range(n_groups):
@@ -257,13 +267,21 @@ def test_rates_and_wall_states_match_the_oracle(
         assert relative(walls["p"], blind["pw"]) > 0.05
 
 
-def test_the_chunked_walk_gives_the_scalar_walks_sums(ti_f64):
+@pytest.mark.parametrize("crowd", [1, 2])
+def test_the_chunked_walk_gives_the_scalar_walks_sums(ti_f64, crowd):
     """The same random block of one liquid in the small tank (a dense hash: the chunked walk
     on a CPU) and in a tank 10 times as long and as high (shared buckets: the scalar walk),
     whose far walls are out of its reach: the same accelerations and density rates, to the
-    order of their sums."""
-    small = random_system(np.random.default_rng(5), "free_slip", 1)
-    large = random_system(np.random.default_rng(5), "free_slip", 1, upper=(2.0, 1.5))
+    order of their sums; also for a crowd of particles, whose rows of five cells hold more
+    candidates than a chunk's lanes (the chunked walk's second and third chunks)."""
+    small = random_system(np.random.default_rng(5), "free_slip", 1, crowd=crowd)
+    large = random_system(np.random.default_rng(5), "free_slip", 1, upper=(2.0, 1.5), crowd=crowd)
+    fluid = small.positions()
+    cells = np.floor(fluid / H).astype(int)  # the hash's cells are h wide
+    per_cell = np.zeros(cells.max(0) + 5, int)
+    np.add.at(per_cell, (cells[:, 0] + 2, cells[:, 1] + 2), 1)
+    rows = sum(per_cell[k : len(per_cell) - 4 + k] for k in range(5))  # five cells wide
+    assert (rows.max() > CHUNK) == (crowd > 1)
     on_cpu = runtime.current().arch in ("cpu", "x64", "arm64")
     assert small.params.dense_cells and not large.params.dense_cells
     assert small.scheme.chunked(small.params) == on_cpu

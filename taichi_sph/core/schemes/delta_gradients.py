@@ -69,7 +69,7 @@ class DeltaGradients:
         if ti.static(params.solutes):  # the excess over each one's reference
             slope += self.reference_gap(state, params, i, j) * vol_grad
         if ti.static(self.several_liquids or self.renormalised):  # its own liquid's only
-            other = wall | (state.group[j] != state.group[i])
+            other = wall | self.other_group(params, state.group[i], state.group[j])
             slope = ti.select(other, ti.Vector.zero(float, 2), slope)
         return slope
 

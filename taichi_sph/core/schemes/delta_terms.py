@@ -161,7 +161,9 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         Each term is written with ``V_j = m_j / rho_j`` (the ``vol`` field) and leaves the
         common ``1 / rho_i`` to the particle, so that a pair costs one division. Written
         without branches, every load first and ``ti.select`` for the rest, so that the
-        chunked walk vectorises it (:meth:`chunked`)."""
+        chunked walk vectorises it (:meth:`chunked`). Every term but the free-surface count
+        carries the Wendland function or its gradient ``F x_ij``, zero outside the support
+        and for ``j == i``, so that only the count masks itself (:meth:`add_pair`)."""
         h = params.h[None]
         wf = wendland_pair(ti.sqrt(r2), h)
         grad = wf[1] * x_ij
@@ -190,13 +192,16 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
             if ti.static(params.solids):  # a solid's: phi dx^2
                 lattice = ti.select(wall, vol_j * grad, lattice)
             shift = (1.0 + SHIFT_R * ratio**SHIFT_POWER) * lattice
-            surface = ti.select((state.div[j] < params.fs[None]) & (not wall), 1.0, 0.0)
+            counts = not wall
+            if ti.static(self.chunked(params)):
+                counts = self.inside(params, r2) & (j != i) & (not wall)
+            surface = ti.select(counts & (state.div[j] < params.fs[None]), 1.0, 0.0)
             terms[3], terms[4], terms[5] = shift[0], shift[1], surface
             terms[6], terms[7] = lattice[0], lattice[1]
         if ti.static(self.renormalised):
             # L = sum_j V_j x_ji (x) grad W_ij = -f V_j x_ij (x) x_ij, over the same
             # neighbours as the slope
-            weight = ti.select(wall | (gj != gi), 0.0, -wf[1] * vol_j)
+            weight = ti.select(wall | self.other_group(params, gi, gj), 0.0, -wf[1] * vol_j)
             terms[10] = weight * x_ij[0] * x_ij[0]
             terms[11] = weight * x_ij[0] * x_ij[1]
             terms[12] = weight * x_ij[1] * x_ij[1]
@@ -229,7 +234,9 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         neighbour of another liquid or a wall counts as ``rho_i V_j`` (each liquid keeps its
         own density across an interface: Hu & Adams 2006, Grenier et al. 2009), since ``c0^2``
         times the density jump would otherwise drown the buoyancy that drives the flow.
-        Without branches, as :meth:`force_pair`."""
+        Without branches, as :meth:`force_pair`; zero for ``j == i`` (``v_ij = 0``,
+        ``x_ij = 0``) and, by a mask on ``r2``, for a candidate outside the support at the
+        whole step (the half-step separation may lie inside it)."""
         h = params.h[None]
         fluid = state.kind[j] != WALL
         zero = ti.Vector.zero(float, 2)
@@ -240,6 +247,8 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
             v_ij += ti.select(half_dt > 0, moved / (2.0 * ti.max(half_dt, 1e-30)), zero)
         half = x_ij + params.half_dt[None] * v_ij
         f = grad_factor_wendland(ti.sqrt(half.dot(half)), h)
+        if ti.static(self.chunked(params)):  # (the pair, found at the whole step)
+            f = ti.select(self.inside(params, r2), f, 0.0)
         vol_j = state.vol[j]
         gi, gj = state.group[i], state.group[j]
         rho_j = state.rho[j]

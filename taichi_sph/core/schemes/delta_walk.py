@@ -54,22 +54,32 @@ class DeltaPairWalk:
         acc: ti.template(),
     ):
         """``acc += pair(state, params, i, j, x_ij, r2)`` where pair ``j`` counts for particle
-        ``i`` (:meth:`keeps`): without a branch in the chunked walk, where every candidate
-        computes it and the vectors select; else behind one, which skips the pair's
-        arithmetic (the visitor has tested the support)."""
+        ``i``: in the chunked walk for every candidate, without a branch, the pair term
+        adding nothing for ``j == i`` or outside the support itself (:meth:`inside`; no
+        obstacle hides a pair there); else behind a branch (:meth:`sees`, the visitor having
+        tested the support), which skips the pair's arithmetic."""
         if ti.static(self.chunked(params)):
-            keep = self.keeps(state, params, i, j, r2)
-            acc += ti.select(keep, pair(state, params, i, j, x_ij, r2), 0.0)
+            acc += pair(state, params, i, j, x_ij, r2)
         else:
             if j != i and self.sees(state, params, i, j):  # noqa: SIM102 (a compile-time else)
                 acc += pair(state, params, i, j, x_ij, r2)
 
     @ti.func
-    def keeps(self, state: ti.template(), params: ti.template(), i, j, r2):
-        """Whether pair ``j`` counts for particle ``i``: another particle, inside the support,
-        in sight."""
+    def inside(self, params: ti.template(), r2):
+        """Whether a candidate at ``r2 = |x_ij|^2`` lies inside the support (in the scalar
+        walk every pair does)."""
         support = self.support(params)
-        return (r2 < support * support) & (j != i) & self.sees(state, params, i, j)
+        return r2 < support * support
+
+    @ti.func
+    def other_group(self, params: ti.template(), gi, gj):
+        """Whether groups ``gi`` and ``gj`` (of the liquids and, with solutes, the solids)
+        differ: never for one liquid without solutes, whose particles and walls are all of
+        group 0 (so that the chunked walk loads no groups)."""
+        other = False
+        if ti.static(self.several_liquids or params.solutes):
+            other = gj != gi
+        return other
 
     @ti.func
     def sees(self, state: ti.template(), params: ti.template(), i, j):
