@@ -11,6 +11,7 @@ from taichi_sph.core import runtime
 from taichi_sph.core.fields import WALL
 from taichi_sph.core.neighbours import CHUNK
 from taichi_sph.core.obstacles import Obstacle
+from taichi_sph.core.schemes.delta_walk import DENSE_BUCKETS
 
 TOLERANCE = {"f32": 1e-4, "f64": 1e-10}
 DX = 0.01
@@ -267,15 +268,30 @@ def test_rates_and_wall_states_match_the_oracle(
         assert relative(walls["p"], blind["pw"]) > 0.05
 
 
+@pytest.mark.parametrize("n_groups", [1, 2])
+def test_one_liquid_takes_a_dense_hash_where_others_share_buckets(ti_f32, n_groups):
+    """A tank of about four times as many padded cells as particles: one liquid's hash is
+    dense (its pairs vectorise: ``DENSE_BUCKETS``), two liquids' shares buckets (the
+    default table of about twice the particles)."""
+    system = random_system(np.random.default_rng(6), "free_slip", n_groups, upper=(1.2, 0.8))
+    system.compute_density()
+    grid = system.spatial_hash
+    padded = (grid.nx + 2 * grid.pad) * (grid.ny + 2 * grid.pad)
+    assert 3 * grid.capacity < padded < DENSE_BUCKETS * grid.capacity
+    assert grid.dense == (n_groups == 1)
+    assert system.params.dense_cells == grid.dense
+
+
 @pytest.mark.parametrize("crowd", [1, 2])
 def test_the_chunked_walk_gives_the_scalar_walks_sums(ti_f64, crowd):
     """The same random block of one liquid in the small tank (a dense hash: the chunked walk
-    on a CPU) and in a tank 10 times as long and as high (shared buckets: the scalar walk),
+    on a CPU) and in a tank 15 times as long and 13 times as high (shared buckets: the
+    scalar walk),
     whose far walls are out of its reach: the same accelerations and density rates, to the
     order of their sums; also for a crowd of particles, whose rows of five cells hold more
     candidates than a chunk's lanes (the chunked walk's second and third chunks)."""
     small = random_system(np.random.default_rng(5), "free_slip", 1, crowd=crowd)
-    large = random_system(np.random.default_rng(5), "free_slip", 1, upper=(2.0, 1.5), crowd=crowd)
+    large = random_system(np.random.default_rng(5), "free_slip", 1, upper=(3.0, 2.0), crowd=crowd)
     fluid = small.positions()
     cells = np.floor(fluid / H).astype(int)  # the hash's cells are h wide
     per_cell = np.zeros(cells.max(0) + 5, int)

@@ -42,6 +42,7 @@ def shape_key(scheme, groups, n, h, lower, upper, obstacles, n_walls=0) -> tuple
                 upper,
                 h * scheme.support_per_h / scheme.cells_per_support,
                 scheme.cells_per_support,
+                scheme.hash_buckets(any(g.solid or g.has_solutes for g in groups)),
             )
         ),
     )

@@ -57,7 +57,9 @@ class DeviceState:
         self.solutes = self.params.solutes
         self.state = ParticleState(capacity, solutes=self.solutes, extra=scheme.fields)
         cell = scheme.support_per_h * self.h / scheme.cells_per_support
-        self.grid = SpatialHash(capacity, self.lower, self.upper, cell, scheme.cells_per_support)
+        buckets = scheme.hash_buckets(self.solutes)
+        reach = scheme.cells_per_support
+        self.grid = SpatialHash(capacity, self.lower, self.upper, cell, reach, buckets)
         self.obstacles = ObstacleTable(obstacles, self.h)
         self.params.obstacles = self.obstacles  # for pair terms that look past obstacles
         self.params.dense_cells = self.grid.dense  # whether a row of cells is one run

@@ -7,8 +7,9 @@ fewer particles beyond the support). A cell's integer coordinates ``(cx, cy)`` (
 ``pad = 2 reach`` cells on every side of the domain, so that the stencil of a point one support
 outside stays inside the padding) give its linear id ``(cx + pad) + (cy + pad) (nx + 2 pad)``,
 and its bucket is ``id & (table_size - 1)``. The table has a
-power-of-two size of about twice the particle capacity, or the number of padded cells if that
-is smaller, so memory grows with the number of particles and never with the domain's size.
+power-of-two size of about ``buckets`` (2 unless the scheme asks for more) times the particle
+capacity, or the number of padded cells if that is smaller, so memory grows with the number of
+particles and never with the domain's size.
 
 When every padded cell has a bucket of its own (``dense``), a row of neighbouring cells is
 consecutive buckets, hence one contiguous run of sorted particles. Otherwise distinct
@@ -37,6 +38,9 @@ from .fields import ParticleState, adopt_buffers, gather_slot
 
 MIN_TABLE_SIZE = 16
 """Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
+BUCKETS_PER_PARTICLE = 2
+"""Buckets a particle of capacity in the table unless the scheme asks for more
+(``Scheme.hash_buckets``)."""
 SERIAL_SCAN_BUCKETS = 2**18
 """Largest table that the CPU scans, and whose particles it scatters, in serial loops (see
 :func:`_exclusive_scan`): about where one thread's serial scan costs as much as a parallel
@@ -72,7 +76,15 @@ class SpatialHash:
     so that the next rebuild skips its counting loop.
     """
 
-    def __init__(self, capacity: int, lower, upper, cell_size: float, reach: int = 1):
+    def __init__(
+        self,
+        capacity: int,
+        lower,
+        upper,
+        cell_size: float,
+        reach: int = 1,
+        buckets: int = BUCKETS_PER_PARTICLE,
+    ):
         if not cell_size > 0:
             raise ValueError(f"cell_size must be > 0, got {cell_size!r}")
         self.reach = int(reach)  # cells to a support radius: the stencil is 2 reach + 1 wide
@@ -86,7 +98,7 @@ class SpatialHash:
         self.ny = int(math.floor((upper[1] - lower[1]) * self.inv_cell)) + 1
         padded_cells = (self.nx + 2 * self.pad) * (self.ny + 2 * self.pad)
         self.table_size = self.table_size_for(
-            self.capacity, lower, upper, self.cell_size, self.reach
+            self.capacity, lower, upper, self.cell_size, self.reach, buckets
         )
         self.mask = self.table_size - 1
         self.dense = padded_cells <= self.table_size
@@ -109,15 +121,22 @@ class SpatialHash:
         self._tree = builder.finalize()
 
     @staticmethod
-    def table_size_for(capacity: int, lower, upper, cell_size: float, reach: int = 1) -> int:
-        """Buckets of the table: a power of two of about twice the capacity, or the padded
-        cells' count if that is smaller."""
+    def table_size_for(
+        capacity: int,
+        lower,
+        upper,
+        cell_size: float,
+        reach: int = 1,
+        buckets: int = BUCKETS_PER_PARTICLE,
+    ) -> int:
+        """Buckets of the table: a power of two of about ``buckets`` times the capacity, or
+        the padded cells' count if that is smaller."""
         inv_cell = 1.0 / float(cell_size)
         nx = int(math.floor((upper[0] - lower[0]) * inv_cell)) + 1
         ny = int(math.floor((upper[1] - lower[1]) * inv_cell)) + 1
         pad = PAD * reach
         padded_cells = (nx + 2 * pad) * (ny + 2 * pad)
-        return _next_pow2(max(MIN_TABLE_SIZE, min(2 * int(capacity), padded_cells)))
+        return _next_pow2(max(MIN_TABLE_SIZE, min(buckets * int(capacity), padded_cells)))
 
     def destroy(self) -> None:
         """Free the hash's memory."""

@@ -36,6 +36,7 @@ import numpy as np
 import taichi as ti
 
 from ..fields import FieldSpec
+from ..hashing import BUCKETS_PER_PARTICLE
 from ..liquid import LiquidGroup
 from ..timestep import StepLimit
 from ..validators import Strict
@@ -87,6 +88,12 @@ class Scheme:
 
     def __hash__(self) -> int:
         return hash(self.compile_key())
+
+    def hash_buckets(self, solutes: bool) -> int:
+        """Buckets a particle of capacity that the spatial hash's table may take
+        (:mod:`taichi_sph.core.hashing`; ``solutes``: whether the groups carry solutes or
+        solids): the default 2."""
+        return BUCKETS_PER_PARTICLE
 
     def prepare(self, spec, x: np.ndarray, group: np.ndarray) -> None:
         """Host-side values from the first build's particles (positions (N, 2), groups)."""

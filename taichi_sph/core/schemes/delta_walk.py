@@ -6,8 +6,13 @@ vectorise (PERFORMANCE.md), in sight of each other past the obstacles
 import taichi as ti
 
 from ..fields import WALL
+from ..hashing import BUCKETS_PER_PARTICLE
 from ..neighbours import for_each_candidate
 from ..sight import blocked, near_obstacle, sees_wall
+
+DENSE_BUCKETS = 4
+"""Buckets a particle of capacity that the spatial hash may take for the chunked walk: its
+table (two ``i32`` a bucket) then costs up to 64 bytes a particle, against 32 by default."""
 
 
 @ti.data_oriented
@@ -23,9 +28,20 @@ class DeltaPairWalk:
         spatial hash is dense (``params.dense_cells``), so that a row of five cells is one
         run; in shared buckets each cell is a run of about two candidates, of which a chunk
         computes 16 (the Lobovsky tank's 12,800 particles stepped 2.4 times slower so)."""
-        several = self.several_liquids or params.solutes or self.obstacle_walls
         cpu = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
-        return cpu and params.dense_cells and not several
+        return cpu and params.dense_cells and self.loads_straight(params.solutes)
+
+    def loads_straight(self, solutes: bool) -> bool:
+        """Whether the pair terms load every field straight: one liquid, without solutes
+        (``solutes``) or obstacles."""
+        return not (self.several_liquids or solutes or self.obstacle_walls)
+
+    def hash_buckets(self, solutes: bool) -> int:
+        """:data:`DENSE_BUCKETS` where the pair terms load straight (:meth:`loads_straight`),
+        so that a tank of up to four times as many padded cells as particles (the Lobovsky
+        tank at 80 across H: 2.2 times) has a dense hash and its pairs the chunked walk; else
+        the default."""
+        return DENSE_BUCKETS if self.loads_straight(solutes) else BUCKETS_PER_PARTICLE
 
     @ti.func
     def pairs(
