@@ -38,9 +38,8 @@ from .fields import ParticleState, adopt_buffers, gather_slot
 
 MIN_TABLE_SIZE = 16
 """Smallest bucket table, so that tiny systems still get a valid power-of-two mask."""
-BUCKETS_PER_PARTICLE = 2
-"""Buckets a particle of capacity in the table unless the scheme asks for more
-(``Scheme.hash_buckets``)."""
+BUCKETS = 2
+"""Buckets a particle of capacity, unless the scheme asks for more (``Scheme.hash_buckets``)."""
 SERIAL_SCAN_BUCKETS = 2**18
 """Largest table that the CPU scans, and whose particles it scatters, in serial loops (see
 :func:`_exclusive_scan`): about where one thread's serial scan costs as much as a parallel
@@ -76,15 +75,7 @@ class SpatialHash:
     so that the next rebuild skips its counting loop.
     """
 
-    def __init__(
-        self,
-        capacity: int,
-        lower,
-        upper,
-        cell_size: float,
-        reach: int = 1,
-        buckets: int = BUCKETS_PER_PARTICLE,
-    ):
+    def __init__(self, capacity: int, lower, upper, cell_size: float, reach=1, buckets=BUCKETS):
         if not cell_size > 0:
             raise ValueError(f"cell_size must be > 0, got {cell_size!r}")
         self.reach = int(reach)  # cells to a support radius: the stencil is 2 reach + 1 wide
@@ -121,14 +112,7 @@ class SpatialHash:
         self._tree = builder.finalize()
 
     @staticmethod
-    def table_size_for(
-        capacity: int,
-        lower,
-        upper,
-        cell_size: float,
-        reach: int = 1,
-        buckets: int = BUCKETS_PER_PARTICLE,
-    ) -> int:
+    def table_size_for(capacity: int, lower, upper, cell_size, reach=1, buckets=BUCKETS) -> int:
         """Buckets of the table: a power of two of about ``buckets`` times the capacity, or
         the padded cells' count if that is smaller."""
         inv_cell = 1.0 / float(cell_size)

@@ -36,7 +36,7 @@ import numpy as np
 import taichi as ti
 
 from ..fields import FieldSpec
-from ..hashing import BUCKETS_PER_PARTICLE
+from ..hashing import BUCKETS
 from ..liquid import LiquidGroup
 from ..timestep import StepLimit
 from ..validators import Strict
@@ -93,7 +93,7 @@ class Scheme:
         """Buckets a particle of capacity that the spatial hash's table may take
         (:mod:`taichi_sph.core.hashing`; ``solutes``: whether the groups carry solutes or
         solids): the default 2."""
-        return BUCKETS_PER_PARTICLE
+        return BUCKETS
 
     def prepare(self, spec, x: np.ndarray, group: np.ndarray) -> None:
         """Host-side values from the first build's particles (positions (N, 2), groups)."""

@@ -6,7 +6,7 @@ vectorise (PERFORMANCE.md), in sight of each other past the obstacles
 import taichi as ti
 
 from ..fields import WALL
-from ..hashing import BUCKETS_PER_PARTICLE
+from ..hashing import BUCKETS
 from ..neighbours import for_each_candidate
 from ..sight import blocked, near_obstacle, sees_wall
 
@@ -41,7 +41,7 @@ class DeltaPairWalk:
         so that a tank of up to four times as many padded cells as particles (the Lobovsky
         tank at 80 across H: 2.2 times) has a dense hash and its pairs the chunked walk; else
         the default."""
-        return DENSE_BUCKETS if self.loads_straight(solutes) else BUCKETS_PER_PARTICLE
+        return DENSE_BUCKETS if self.loads_straight(solutes) else BUCKETS
 
     @ti.func
     def pairs(
