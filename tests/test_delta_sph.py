@@ -8,8 +8,8 @@ from oracle_delta import face_shear, friction_velocity, rates, wall_shear, wendl
 
 from taichi_sph import LiquidGroup, ParticleSystem
 from taichi_sph.core import runtime
+from taichi_sph.core.chunks import CHUNK
 from taichi_sph.core.fields import WALL
-from taichi_sph.core.neighbours import CHUNK
 from taichi_sph.core.obstacles import Obstacle
 from taichi_sph.core.schemes.delta_walk import DENSE_BUCKETS
 
@@ -80,7 +80,7 @@ def _density_rates(
     for i in range(n):
         if state.kind[i] != WALL:
             acc = ti.cast(0.0, float)
-            scheme.pairs(grid, state, params, i, scheme.continuity_term, acc)
+            scheme.pairs_together(grid, state, params, i, scheme.continuity_term, acc)
             out[state.pid[i]] = acc
 
 

@@ -7,22 +7,13 @@ vector, passed by reference) accumulates the task's result. The spatial hash
 (:mod:`taichi_sph.core.hashing`) must have been sorted on ``state.x``.
 
 :func:`for_each_candidate` is the same visitor for tasks written without branches
-(PERFORMANCE.md), walking a dense hash's rows of cells together in chunks of ``CHUNK``
-candidates: the compiler then turns a chunk into vector code, where a loop of data-dependent
-length with a test in it stays scalar, and adds the vectors' lanes up once per particle.
+(PERFORMANCE.md), walking the cells' runs in chunks (:mod:`taichi_sph.core.chunks`).
 """
 
 import taichi as ti
 
-from .fields import DIM, READ_AHEAD
-
-CHUNK = READ_AHEAD + 1
-"""Lanes of :func:`for_each_candidate`'s chunked walk: a constant trip count, which the
-compiler vectorises whole (16: two vectors of 8 lanes; 8 it unrolls and leaves scalar). A
-chunk reads up to ``CHUNK - 1`` slots past a row's last candidate, which the fields allocate
-(:data:`~taichi_sph.core.fields.READ_AHEAD`)."""
-BEYOND = 1e30
-"""``r2`` (m^2) given to the candidates past a run's end in a chunk: beyond any support."""
+from .chunks import TOGETHER, visit_rows_together, visit_run_in_chunks
+from .fields import DIM
 
 
 @ti.func
@@ -37,59 +28,22 @@ def _visit_run(
     flip,
     offset,
     ghost: ti.template(),
+    chunked: ti.template(),
     task: ti.template(),
     acc: ti.template(),
 ):
-    for j in range(begin, end):
-        xj = state.x[j]
-        if ti.static(ghost):
-            xj = flip * xj + offset  # the mirror image of particle j
-        x_ij = xi - xj
-        r2 = x_ij.dot(x_ij)
-        if r2 < r2_max:
-            task(state, params, i, j, x_ij, r2, flip, acc)
-
-
-@ti.func
-def _visit_block(
-    grid: ti.template(),
-    state: ti.template(),
-    params: ti.template(),
-    i,
-    xi,
-    c,
-    task: ti.template(),
-    acc: ti.template(),
-):
-    """The chunked walk of a dense hash: the ``2 reach + 1`` rows of cells round cell ``c``
-    in one loop over ``CHUNK`` lanes, each lane visiting its candidate in every row, so that
-    the compiler keeps the task's sums in vectors across the rows and adds their lanes up
-    once per particle rather than once per row. A row shorter than the longest stops
-    advancing at its last chunk (its lanes masked), which keeps its reads within
-    ``CHUNK - 1`` slots past its last candidate (an empty row's, past the slot before it)."""
-    k = ti.static(grid.reach)
-    rows = ti.static(2 * k + 1)
-    begin = ti.Vector.zero(ti.i32, rows)
-    length = ti.Vector.zero(ti.i32, rows)
-    for r in ti.static(range(rows)):
-        first = grid.bucket_of(c + ti.Vector([-k, r - k]))
-        begin[r] = grid.start[first]
-        length[r] = grid.start[first + 2 * k + 1] - begin[r]
-    longest = length.max()
-    flip = ti.Vector.one(float, DIM)
-    done = 0
-    while done < longest:
-        last = ti.Vector.zero(ti.i32, rows)  # each row's chunk start, held at its last
-        for r in ti.static(range(rows)):
-            held = ti.max(length[r] - 1, 0) // CHUNK * CHUNK
-            last[r] = ti.max(ti.min(begin[r] + ti.min(done, held), begin[r] + length[r] - 1), 0)
-        for m in range(CHUNK):
-            for r in ti.static(range(rows)):
-                j = last[r] + m
-                x_ij = xi - state.x[j]
-                r2 = ti.select(done + m < length[r], x_ij.dot(x_ij), BEYOND)
+    if ti.static(chunked):  # every candidate, the task masking those outside the support
+        ti.static_assert(not ghost, "the chunked walk has no mirror images")
+        visit_run_in_chunks(state, params, i, xi, begin, end, flip, task, acc)
+    else:
+        for j in range(begin, end):
+            xj = state.x[j]
+            if ti.static(ghost):
+                xj = flip * xj + offset  # the mirror image of particle j
+            x_ij = xi - xj
+            r2 = x_ij.dot(x_ij)
+            if r2 < r2_max:
                 task(state, params, i, j, x_ij, r2, flip, acc)
-        done += CHUNK
 
 
 @ti.func
@@ -115,16 +69,18 @@ def _visit_around(
     compile."""
     c = grid.cell_of(query)
     k = ti.static(grid.reach)
-    if ti.static(chunked):
-        ti.static_assert(grid.dense and not ghost, "the chunked walk: a dense hash, no images")
-        _visit_block(grid, state, params, i, xi, c, task, acc)
+    if ti.static(chunked == TOGETHER):
+        ti.static_assert(grid.dense and not ghost, "the rows together: a dense hash, no images")
+        visit_rows_together(grid, state, params, i, xi, c, task, acc)
     elif ti.static(grid.dense):
         for dy in range(-k, k + 1):
             first = grid.bucket_of(c + ti.Vector([-k, dy]))
             last = first + 2 * k
             end = grid.start[last + 1]
             begin = grid.start[first]
-            _visit_run(state, params, i, xi, r2_max, begin, end, flip, offset, ghost, task, acc)
+            _visit_run(
+                state, params, i, xi, r2_max, begin, end, flip, offset, ghost, chunked, task, acc
+            )
     else:
         width = ti.static(2 * k + 1)
         seen = ti.Vector([-1] * (width * width), ti.i32)
@@ -137,7 +93,9 @@ def _visit_around(
             seen[s] = b
             if fresh:
                 lo, hi = grid.start[b], grid.start[b + 1]
-                _visit_run(state, params, i, xi, r2_max, lo, hi, flip, offset, ghost, task, acc)
+                _visit_run(
+                    state, params, i, xi, r2_max, lo, hi, flip, offset, ghost, chunked, task, acc
+                )
 
 
 @ti.func
@@ -246,15 +204,16 @@ def for_each_candidate(
     chunked: ti.template(),
 ):
     """:func:`for_each_neighbour` for a task that masks its own pairs, adding nothing for
-    ``j == i`` or ``r2 >= R^2`` without a branch. With ``chunked`` (a compile-time flag; a
-    dense hash) the task is called for every candidate in the cells round ``x_i``, the rows
-    together in chunks of ``CHUNK`` (:func:`_visit_block`), with ``r2 = BEYOND`` past a row's
-    end, and for no mirror images; without it, as by :func:`for_each_neighbour`. The chunks
-    pay on a CPU, where they vectorise if the task loads its fields straight, not through an
-    index."""
+    ``j == i`` or ``r2 >= R^2`` without a branch. With ``chunked`` (compile-time: ``True``,
+    or ``TOGETHER`` on a dense hash) the task is called for every candidate in the cells
+    round ``x_i``, each run (or all the rows together) in chunks of ``CHUNK``
+    (:mod:`taichi_sph.core.chunks`), and for no mirror images; without it,
+    as by :func:`for_each_neighbour`. The chunks pay on a CPU, where they vectorise if the
+    task loads its fields straight, not through an index; the rows together pay for a task
+    of few sums (PERFORMANCE.md: a task of many spills its vector sums)."""
     if ti.static(chunked):
         ti.static_assert(not scheme.mirror_walls, "the chunked walk has no mirror images")
-        _visit_own(grid, scheme, state, params, i, True, task, acc)
+        _visit_own(grid, scheme, state, params, i, chunked, task, acc)
     else:
         for_each_neighbour(grid, scheme, state, params, i, task, acc)
 
@@ -282,4 +241,5 @@ def for_each_near_point(
     )
 
 
-__all__ = ["for_each_candidate", "for_each_ghost", "for_each_near_point", "for_each_neighbour"]
+__all__ = ["TOGETHER", "for_each_candidate", "for_each_ghost", "for_each_near_point"]
+__all__ += ["for_each_neighbour"]

@@ -286,7 +286,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         for i in range(n):
             if state.sorted.kind[i] != WALL:
                 drho = ti.cast(0.0, float)
-                self.pairs(grid, state.sorted, params, i, self.continuity_term, drho)
+                self.pairs_together(grid, state.sorted, params, i, self.continuity_term, drho)
                 state.rho[i] += dt * drho
                 state.x[i] += dt * state.v[i] + state.shift[i]
                 self.advance_solute(state, params, i, dt)

@@ -7,7 +7,7 @@ import taichi as ti
 
 from ..fields import WALL
 from ..hashing import BUCKETS
-from ..neighbours import for_each_candidate
+from ..neighbours import TOGETHER, for_each_candidate
 from ..sight import blocked, near_obstacle, sees_wall
 
 DENSE_BUCKETS = 4
@@ -56,6 +56,21 @@ class DeltaPairWalk:
         """``task``'s sum over particle ``i``'s pairs, in :meth:`chunked`'s walk."""
         chunked = ti.static(self.chunked(params))
         for_each_candidate(grid, self, state, params, i, task, acc, chunked)
+
+    @ti.func
+    def pairs_together(
+        self,
+        grid: ti.template(),
+        state: ti.template(),
+        params: ti.template(),
+        i,
+        task: ti.template(),
+        acc: ti.template(),
+    ):
+        """:meth:`pairs` for a task of one sum (the continuity's), whose chunked walk takes
+        the rows of cells together (:data:`~taichi_sph.core.neighbours.TOGETHER`)."""
+        walk = ti.static(TOGETHER if self.chunked(params) else False)
+        for_each_candidate(grid, self, state, params, i, task, acc, walk)
 
     @ti.func
     def add_pair(
