@@ -68,7 +68,7 @@ class DeltaPairWalk:
         acc: ti.template(),
     ):
         """:meth:`pairs` for a task of one sum (the continuity's), whose chunked walk takes
-        the rows of cells together (:data:`~taichi_sph.core.neighbours.TOGETHER`)."""
+        the rows of cells together (:data:`~taichi_sph.core.chunks.TOGETHER`)."""
         walk = ti.static(TOGETHER if self.chunked(params) else False)
         for_each_candidate(grid, self, state, params, i, task, acc, walk)
 
