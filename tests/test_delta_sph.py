@@ -285,10 +285,9 @@ def test_one_liquid_takes_a_dense_hash_where_others_share_buckets(ti_f32, n_grou
 @pytest.mark.parametrize("crowd", [1, 2])
 def test_the_chunked_walk_gives_the_scalar_walks_sums(ti_f64, crowd):
     """The same random block of one liquid in the small tank (a dense hash: the chunked walk
-    on a CPU) and in a tank 15 times as long and 13 times as high (shared buckets: the
-    scalar walk),
-    whose far walls are out of its reach: the same accelerations and density rates, to the
-    order of their sums; also for a crowd of particles, whose rows of five cells hold more
+    on a CPU) and in a tank 15 times as long and 13 times as high (shared buckets: the scalar
+    walk), whose far walls are out of its reach: the same accelerations and density rates, to
+    the order of their sums; also for a crowd of particles, whose rows of five cells hold more
     candidates than a chunk's lanes (the chunked walk's second and third chunks)."""
     small = random_system(np.random.default_rng(5), "free_slip", 1, crowd=crowd)
     large = random_system(np.random.default_rng(5), "free_slip", 1, upper=(3.0, 2.0), crowd=crowd)

@@ -113,10 +113,10 @@ def test_lobovsky_coarse_impact_peak_and_energy(ti_f32):
     # the plateau lies about 50 % above the experiment's at every resolution and setting
     # tried, where converged 2D computations put it (README, Validation); this pins where it
     # is, so that a change to it is seen. At 20 across it moves with the order of the pair
-    # sums alone: 0.862 and 0.901 seen on earlier walks, 0.940 on this one, 1.012 with the
-    # rows together in the force's walk too and 1.012 on the scalar walk
-    assert 0.75 <= run["sim_plateau"] <= 1.1
-    assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.2  # 0.073; 0.155 seen
+    # sums alone: 0.862, 0.901 and 0.940 seen on successive walks (1.012 on one tried and
+    # dropped, and on the scalar walk of that code)
+    assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.940 seen
+    assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15  # 0.073 seen
 
 
 def test_energy_returned_from_compression_is_no_rise_of_the_total():

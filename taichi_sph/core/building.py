@@ -22,6 +22,7 @@ IDLE_BYTES = 256 * 1024**2
 
 def shape_key(scheme, groups, n, h, lower, upper, obstacles, n_walls=0) -> tuple:
     """What a device state is built for, beyond the values its fields hold."""
+    solutes = any(g.solid or g.has_solutes for g in groups)
     return (
         runtime.generation(),
         scheme.compile_key(),
@@ -29,7 +30,7 @@ def shape_key(scheme, groups, n, h, lower, upper, obstacles, n_walls=0) -> tuple
         int(n_walls),
         len(groups),
         any(g.solid for g in groups),
-        any(g.solid or g.has_solutes for g in groups),
+        solutes,
         float(h),
         tuple(map(float, lower)),
         tuple(map(float, upper)),
@@ -42,7 +43,7 @@ def shape_key(scheme, groups, n, h, lower, upper, obstacles, n_walls=0) -> tuple
                 upper,
                 h * scheme.support_per_h / scheme.cells_per_support,
                 scheme.cells_per_support,
-                scheme.hash_buckets(any(g.solid or g.has_solutes for g in groups)),
+                scheme.hash_buckets(solutes),
             )
         ),
     )

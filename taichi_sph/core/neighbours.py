@@ -241,5 +241,10 @@ def for_each_near_point(
     )
 
 
-__all__ = ["TOGETHER", "for_each_candidate", "for_each_ghost", "for_each_near_point"]
-__all__ += ["for_each_neighbour"]
+__all__ = [
+    "TOGETHER",
+    "for_each_candidate",
+    "for_each_ghost",
+    "for_each_near_point",
+    "for_each_neighbour",
+]

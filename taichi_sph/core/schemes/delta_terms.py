@@ -3,7 +3,8 @@ equations): what each neighbour ``j`` adds to a wall particle's extrapolated sta
 particle's acceleration, free-surface and shifting sums, and to its density rate. Each is a
 neighbour-visitor body: the wall's of :func:`~taichi_sph.core.neighbours.for_each_neighbour`,
 the force's and the continuity's of :func:`~taichi_sph.core.neighbours.for_each_candidate`
-(through :meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs`)."""
+(through :meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs` and
+``pairs_together``)."""
 
 import taichi as ti
 
@@ -270,6 +271,8 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
             linear = (state.grad_rho[i] + state.grad_rho[j]).dot(half)
             diff = ti.select(cut, 2.0 * jump - linear, diff)
         diffusion = params.delta[None] * h * c0 * vol_j * diff
+        # (the groups compared here even for one liquid: without the test the compiler
+        # reassociates the scalar walk's sums, and their bits move)
         rate += ti.select(fluid & (gj == gi), diffusion, 0.0)
         return f * rate
 
