@@ -80,7 +80,7 @@ def _density_rates(
     for i in range(n):
         if state.kind[i] != WALL:
             acc = ti.cast(0.0, float)
-            scheme.pairs_together(grid, state, params, i, scheme.continuity_term, acc)
+            scheme.pairs(grid, state, params, i, scheme.continuity_term, acc)
             out[state.pid[i]] = acc
 
 

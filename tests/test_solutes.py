@@ -158,15 +158,9 @@ def test_without_diffusion_or_solids_every_concentration_stays(ti_f32, scheme):
     assert np.array_equal(system.concentrations(), c0.astype(np.float32))
 
 
-@pytest.mark.parametrize(
-    "scheme, wall_model",
-    [("muller2003", "reflect"), ("muller2003", "mirror"), ("delta_sph", None)],
-)
-def test_solutes_without_expansion_leave_the_flow_unchanged(ti_f32, scheme, wall_model):
-    """A diffusing concentration with beta = 0 changes no position or velocity bit (Mueller
-    2003); with delta-SPH, whose solute terms sit in the same kernels as its density and
-    force sums, the fast-math compiler orders some of their arithmetic differently, so the
-    flows agree to rounding: positions to a thousandth of a spacing."""
+def plain_and_dissolving(scheme, wall_model, steps=300):
+    """A column of water with and without a diffusing concentration (``beta = 0``), after
+    ``steps`` steps of a dam break in a small tank."""
 
     def column(**solutes):
         water = LiquidGroup(
@@ -181,17 +175,32 @@ def test_solutes_without_expansion_leave_the_flow_unchanged(ti_f32, scheme, wall
     assert dissolving.solutes and not plain.solutes
     dt = min(plain.stable_step().dt, dissolving.stable_step().dt)
     for system in (plain, dissolving):
-        for _ in range(300):
+        for _ in range(steps):
             system.step(dt)
-    if scheme == "muller2003":
-        assert np.array_equal(plain.positions(), dissolving.positions())
-        assert np.array_equal(plain.velocities(), dissolving.velocities())
-    else:
-        assert np.max(np.abs(plain.positions() - dissolving.positions())) < 1e-3 * DX
-        speed = np.max(np.abs(plain.velocities()))
-        assert np.max(np.abs(plain.velocities() - dissolving.velocities())) < 1e-3 * speed
     c = dissolving.concentrations()
     assert np.count_nonzero((c > 0) & (c < 1)) > 50  # the solute did diffuse meanwhile
+    return plain, dissolving
+
+
+@pytest.mark.parametrize("wall_model", ["reflect", "mirror"])
+def test_solutes_without_expansion_leave_the_flow_unchanged(ti_f32, wall_model):
+    """A diffusing concentration with beta = 0 changes no position or velocity bit (Mueller
+    2003)."""
+    plain, dissolving = plain_and_dissolving("muller2003", wall_model)
+    assert np.array_equal(plain.positions(), dissolving.positions())
+    assert np.array_equal(plain.velocities(), dissolving.velocities())
+
+
+def test_delta_sph_solutes_without_expansion_leave_the_flow_unchanged(ti_f64):
+    """With delta-SPH the solutes' pairs take the scalar walk and the plain liquid's the
+    chunked walk on a CPU (:meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.chunked`),
+    which add the same terms in other orders, so the flows agree to rounding, in float64:
+    positions to 1e-9 of a spacing (1.7e-11 seen after 300 steps; in float32 the rounding
+    grew from 3e-5 to 2e-3 of a spacing between the 200th and the 300th step)."""
+    plain, dissolving = plain_and_dissolving("delta_sph", None)
+    assert np.max(np.abs(plain.positions() - dissolving.positions())) < 1e-9 * DX
+    speed = np.max(np.abs(plain.velocities()))
+    assert np.max(np.abs(plain.velocities() - dissolving.velocities())) < 1e-9 * speed
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)

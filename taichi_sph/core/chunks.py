@@ -1,10 +1,9 @@
-"""The neighbour visitor's chunked walks (:func:`~taichi_sph.core.neighbours.
-for_each_candidate`), for tasks written without branches (PERFORMANCE.md): every candidate of
-a run of cells, in chunks of a constant ``CHUNK`` lanes, the task masking those outside the
-support. The compiler turns a chunk into vector code, where a loop of data-dependent length
-with a test in it stays scalar. A run's chunks (:func:`visit_run_in_chunks`) add their
-vectors' lanes up at each run's end; the rows together (:func:`visit_rows_together`), once
-a particle.
+"""The neighbour visitor's chunked walk (:func:`~taichi_sph.core.neighbours.
+for_each_candidate`), for tasks written without branches (PERFORMANCE.md): every candidate
+of the rows of cells round a particle, in chunks of a constant ``CHUNK`` lanes, the task
+masking those outside the support. The compiler turns a chunk into vector code, where a
+loop of data-dependent length with a test in it stays scalar; the rows are walked together,
+so that it adds the vectors' lanes up once a particle, not once a row.
 """
 
 import taichi as ti
@@ -14,36 +13,10 @@ from .fields import DIM, READ_AHEAD
 CHUNK = READ_AHEAD + 1
 """Lanes of a chunk: a constant trip count, which the compiler vectorises whole (16: two
 vectors of 8 lanes; 8 it unrolls and leaves scalar). A chunk reads up to ``CHUNK - 1`` slots
-past a run's last candidate, which the fields allocate
+past a row's last candidate, which the fields allocate
 (:data:`~taichi_sph.core.fields.READ_AHEAD`)."""
 BEYOND = 1e30
-"""``r2`` (m^2) given to the candidates past a run's end in a chunk: beyond any support."""
-TOGETHER = 2
-"""The visitor's walk of :func:`visit_rows_together` (``chunked = TOGETHER`` in
-:func:`~taichi_sph.core.neighbours.for_each_candidate`)."""
-
-
-@ti.func
-def visit_run_in_chunks(
-    state: ti.template(),
-    params: ti.template(),
-    i,
-    xi,
-    begin,
-    end,
-    flip,
-    task: ti.template(),
-    acc: ti.template(),
-):
-    """The candidates ``begin .. end - 1`` in chunks, ``r2 = BEYOND`` past ``end``."""
-    base = begin
-    while base < end:
-        for k in range(CHUNK):
-            j = base + k
-            x_ij = xi - state.x[j]
-            r2 = ti.select(j < end, x_ij.dot(x_ij), BEYOND)
-            task(state, params, i, j, x_ij, r2, flip, acc)
-        base += CHUNK
+"""``r2`` (m^2) given to the candidates past a row's end in a chunk: beyond any support."""
 
 
 @ti.func
@@ -60,8 +33,7 @@ def visit_rows_together(
     """The rows together: a dense hash's ``2 reach + 1`` rows of cells round cell ``c`` in
     one loop over ``CHUNK`` lanes, each lane visiting its candidate in every row, so that the
     compiler keeps the task's sums in vectors across the rows and adds their lanes up once per
-    particle rather than once per row (for a task of few sums: many spill out of the vector
-    registers, PERFORMANCE.md). A row shorter than the longest stops
+    particle rather than once per row (PERFORMANCE.md). A row shorter than the longest stops
     advancing at its last chunk (its lanes masked), which keeps its reads within
     ``CHUNK - 1`` slots past its last candidate (an empty row's, past the slot before it)."""
     k = ti.static(grid.reach)

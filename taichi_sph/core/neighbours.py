@@ -7,12 +7,13 @@ vector, passed by reference) accumulates the task's result. The spatial hash
 (:mod:`taichi_sph.core.hashing`) must have been sorted on ``state.x``.
 
 :func:`for_each_candidate` is the same visitor for tasks written without branches
-(PERFORMANCE.md), walking the cells' runs in chunks (:mod:`taichi_sph.core.chunks`).
+(PERFORMANCE.md), walking the rows of cells together in chunks of lanes
+(:mod:`taichi_sph.core.chunks`).
 """
 
 import taichi as ti
 
-from .chunks import TOGETHER, visit_rows_together, visit_run_in_chunks
+from .chunks import visit_rows_together
 from .fields import DIM
 
 
@@ -28,22 +29,17 @@ def _visit_run(
     flip,
     offset,
     ghost: ti.template(),
-    chunked: ti.template(),
     task: ti.template(),
     acc: ti.template(),
 ):
-    if ti.static(chunked):  # every candidate, the task masking those outside the support
-        ti.static_assert(not ghost, "the chunked walk has no mirror images")
-        visit_run_in_chunks(state, params, i, xi, begin, end, flip, task, acc)
-    else:
-        for j in range(begin, end):
-            xj = state.x[j]
-            if ti.static(ghost):
-                xj = flip * xj + offset  # the mirror image of particle j
-            x_ij = xi - xj
-            r2 = x_ij.dot(x_ij)
-            if r2 < r2_max:
-                task(state, params, i, j, x_ij, r2, flip, acc)
+    for j in range(begin, end):
+        xj = state.x[j]
+        if ti.static(ghost):
+            xj = flip * xj + offset  # the mirror image of particle j
+        x_ij = xi - xj
+        r2 = x_ij.dot(x_ij)
+        if r2 < r2_max:
+            task(state, params, i, j, x_ij, r2, flip, acc)
 
 
 @ti.func
@@ -69,8 +65,8 @@ def _visit_around(
     compile."""
     c = grid.cell_of(query)
     k = ti.static(grid.reach)
-    if ti.static(chunked == TOGETHER):
-        ti.static_assert(grid.dense and not ghost, "the rows together: a dense hash, no images")
+    if ti.static(chunked):  # every candidate, the task masking those outside the support
+        ti.static_assert(grid.dense and not ghost, "the chunked walk: a dense hash, no images")
         visit_rows_together(grid, state, params, i, xi, c, task, acc)
     elif ti.static(grid.dense):
         for dy in range(-k, k + 1):
@@ -78,9 +74,7 @@ def _visit_around(
             last = first + 2 * k
             end = grid.start[last + 1]
             begin = grid.start[first]
-            _visit_run(
-                state, params, i, xi, r2_max, begin, end, flip, offset, ghost, chunked, task, acc
-            )
+            _visit_run(state, params, i, xi, r2_max, begin, end, flip, offset, ghost, task, acc)
     else:
         width = ti.static(2 * k + 1)
         seen = ti.Vector([-1] * (width * width), ti.i32)
@@ -93,9 +87,7 @@ def _visit_around(
             seen[s] = b
             if fresh:
                 lo, hi = grid.start[b], grid.start[b + 1]
-                _visit_run(
-                    state, params, i, xi, r2_max, lo, hi, flip, offset, ghost, chunked, task, acc
-                )
+                _visit_run(state, params, i, xi, r2_max, lo, hi, flip, offset, ghost, task, acc)
 
 
 @ti.func
@@ -204,13 +196,12 @@ def for_each_candidate(
     chunked: ti.template(),
 ):
     """:func:`for_each_neighbour` for a task that masks its own pairs, adding nothing for
-    ``j == i`` or ``r2 >= R^2`` without a branch. With ``chunked`` (compile-time: ``True``,
-    or ``TOGETHER`` on a dense hash) the task is called for every candidate in the cells
-    round ``x_i``, each run (or all the rows together) in chunks of ``CHUNK``
-    (:mod:`taichi_sph.core.chunks`), and for no mirror images; without it,
-    as by :func:`for_each_neighbour`. The chunks pay on a CPU, where they vectorise if the
-    task loads its fields straight, not through an index; the rows together pay for a task
-    of few sums (PERFORMANCE.md: a task of many spills its vector sums)."""
+    ``j == i`` or ``r2 >= R^2`` without a branch. With ``chunked`` (compile-time, on a dense
+    hash) the task is called for every candidate in the rows of cells round ``x_i``, the
+    rows together in chunks of ``CHUNK`` lanes (:mod:`taichi_sph.core.chunks`), and for no
+    mirror images; without it, as by :func:`for_each_neighbour`. The chunks pay on a CPU,
+    where they vectorise if the task loads its fields straight, not through an index
+    (PERFORMANCE.md)."""
     if ti.static(chunked):
         ti.static_assert(not scheme.mirror_walls, "the chunked walk has no mirror images")
         _visit_own(grid, scheme, state, params, i, chunked, task, acc)
@@ -242,7 +233,6 @@ def for_each_near_point(
 
 
 __all__ = [
-    "TOGETHER",
     "for_each_candidate",
     "for_each_ghost",
     "for_each_near_point",

@@ -23,11 +23,8 @@ def w_wendland(r, h):
     """``W(r)`` (1/m^2), zero beyond ``2h``."""
     inv_h = 1.0 / h  # loop-invariant in a neighbour loop: the divisions leave the loop
     q = r * inv_h
-    w = ti.cast(0.0, float)
-    if q < 2.0:
-        s = 1.0 - 0.5 * q
-        w = WENDLAND_NORM * inv_h * inv_h * s * s * s * s * (2.0 * q + 1.0)
-    return w
+    s = ti.max(1.0 - 0.5 * q, 0.0)  # 0 outside the support: no branch
+    return WENDLAND_NORM * inv_h * inv_h * s * s * s * s * (2.0 * q + 1.0)
 
 
 @ti.func
@@ -35,12 +32,9 @@ def grad_factor_wendland(r, h):
     """``F = W'(r) / r`` (1/m^4): ``grad_i W(x_ij) = F x_ij``; finite at ``r = 0``."""
     inv_h = 1.0 / h
     q = r * inv_h
-    f = ti.cast(0.0, float)
-    if q < 2.0:
-        s = 1.0 - 0.5 * q
-        inv_h2 = inv_h * inv_h
-        f = -5.0 * WENDLAND_NORM * inv_h2 * inv_h2 * s * s * s
-    return f
+    s = ti.max(1.0 - 0.5 * q, 0.0)
+    inv_h2 = inv_h * inv_h
+    return -5.0 * WENDLAND_NORM * inv_h2 * inv_h2 * s * s * s
 
 
 @ti.func
@@ -48,13 +42,10 @@ def wendland_pair(r, h):
     """``[W(r), F(r)]`` together, sharing their powers of ``1 - q/2``."""
     inv_h = 1.0 / h
     q = r * inv_h
-    out = ti.Vector.zero(float, 2)
-    if q < 2.0:
-        s = 1.0 - 0.5 * q
-        s3 = s * s * s
-        k = WENDLAND_NORM * inv_h * inv_h
-        out = ti.Vector([k * s3 * s * (2.0 * q + 1.0), -5.0 * k * inv_h * inv_h * s3])
-    return out
+    s = ti.max(1.0 - 0.5 * q, 0.0)  # 0 outside the support: no branch
+    s3 = s * s * s
+    k = WENDLAND_NORM * inv_h * inv_h
+    return ti.Vector([k * s3 * s * (2.0 * q + 1.0), -5.0 * k * inv_h * inv_h * s3])
 
 
 def w_wendland_host(r: float, h: float) -> float:

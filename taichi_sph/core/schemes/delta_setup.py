@@ -270,7 +270,7 @@ def constants(options: DeltaOptions, spec) -> dict[str, float]:
         "delta": o.delta,
         "alpha": o.alpha,
         "shift_coefficient": o.shifting_coefficient,
-        "w_dx": w_wendland_host(spec.spacing, spec.h),
+        "inv_w_dx": 1.0 / w_wendland_host(spec.spacing, spec.h),
         "wall_volume": spec.spacing**2,
         "fs": o.free_surface,
         "near": o.near_surface,

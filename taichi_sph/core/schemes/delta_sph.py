@@ -97,7 +97,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         FieldSpec("near", INT, "1 within a support of an obstacle, in this step's order"),
         FieldSpec("grad_rho", VECTOR, "renormalised density gradient (kg/m^3)"),
     )
-    constant_names = ("delta", "alpha", "shift_coefficient", "w_dx", "wall_volume")
+    constant_names = ("delta", "alpha", "shift_coefficient", "inv_w_dx", "wall_volume")
     constant_names += ("fs", "near", "cut_div", "half_dt", "background_density", "lid")
 
     def __init__(self, groups, wall_model=None, options=None):
@@ -286,7 +286,7 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         for i in range(n):
             if state.sorted.kind[i] != WALL:
                 drho = ti.cast(0.0, float)
-                self.pairs_together(grid, state.sorted, params, i, self.continuity_term, drho)
+                self.pairs(grid, state.sorted, params, i, self.continuity_term, drho)
                 state.rho[i] += dt * drho
                 state.x[i] += dt * state.v[i] + state.shift[i]
                 self.advance_solute(state, params, i, dt)

@@ -3,8 +3,7 @@ equations): what each neighbour ``j`` adds to a wall particle's extrapolated sta
 particle's acceleration, free-surface and shifting sums, and to its density rate. Each is a
 neighbour-visitor body: the wall's of :func:`~taichi_sph.core.neighbours.for_each_neighbour`,
 the force's and the continuity's of :func:`~taichi_sph.core.neighbours.for_each_candidate`
-(through :meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs` and
-``pairs_together``)."""
+(through :meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs`)."""
 
 import taichi as ti
 
@@ -167,31 +166,37 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         and for ``j == i``, so that only the count masks itself (:meth:`add_pair`)."""
         h = params.h[None]
         wf = wendland_pair(ti.sqrt(r2), h)
-        grad = wf[1] * x_ij
+        f = wf[1]
         vol_j = state.vol[j]
+        vf = vol_j * f  # V_j F: V_j grad W = vf x_ij
         wall = state.kind[j] == WALL
         gi, gj = state.group[i], state.group[j]
         p_ij = state.p[i] + state.p[j]
         if ti.static(self.subtract_hydrostatic):
             p_ij -= self.background(params, state.x[i]) + self.background(params, state.x[j])
-        s = -p_ij * vol_j * grad
+        v_ij = state.v[i] - state.v[j]
+        # the momentum's share, vf (a x_ij + b v_ij): pressure and artificial viscosity
+        # along x_ij, the liquid's viscosity along v_ij
+        viscous = ti.Vector.zero(float, 2)
         if ti.static(self.no_slip):
-            s += self.viscous_pair(state, params, i, j, x_ij, r2, wf[1], grad, vol_j)
+            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
         elif ti.static(self.chunked(params)):  # free slip: the walls take no part
-            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, wf[1], grad, vol_j)
-            s += ti.select(wall, ti.Vector.zero(float, 2), viscous)
+            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
+            viscous = ti.select(wall, ti.Vector.zero(float, 2), viscous)
         elif not wall:  # (a scalar loop skips the arithmetic)
-            s += self.viscous_pair(state, params, i, j, x_ij, r2, wf[1], grad, vol_j)
+            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
+        s = vf * ((viscous[0] - p_ij) * x_ij + viscous[1] * v_ij)
         terms = ti.Vector.zero(float, self.force_width)
-        terms[0], terms[1], terms[2] = s[0], s[1], -vol_j * wf[1] * r2  # ..., div r
+        terms[0], terms[1], terms[2] = s[0], s[1], -vf * r2  # ..., div r
         if ti.static(self.taylor_shift or self.renormalised):
-            slope = self.density_slope(state, params, i, j, vol_j * grad, wall)
+            slope = self.density_slope(state, params, i, j, vf * x_ij, wall)
             terms[8], terms[9] = slope[0], slope[1]
         if ti.static(self.shifting):
-            ratio = wf[0] / params.w_dx[None]
-            lattice = params.wall_volume[None] * grad  # the lattice's own area, not m / rho
+            ratio = wf[0] * params.inv_w_dx[None]
+            area = params.wall_volume[None]  # the lattice's own area, not m / rho
             if ti.static(params.solids):  # a solid's: phi dx^2
-                lattice = ti.select(wall, vol_j * grad, lattice)
+                area = ti.select(wall, vol_j, area)
+            lattice = (area * f) * x_ij
             shift = (1.0 + SHIFT_R * ratio**SHIFT_POWER) * lattice
             counts = not wall
             if ti.static(self.chunked(params)):
@@ -202,27 +207,25 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         if ti.static(self.renormalised):
             # L = sum_j V_j x_ji (x) grad W_ij = -f V_j x_ij (x) x_ij, over the same
             # neighbours as the slope
-            weight = ti.select(wall | self.other_group(params, gi, gj), 0.0, -wf[1] * vol_j)
+            weight = ti.select(wall | self.other_group(params, gi, gj), 0.0, -vf)
             terms[10] = weight * x_ij[0] * x_ij[0]
             terms[11] = weight * x_ij[0] * x_ij[1]
             terms[12] = weight * x_ij[1] * x_ij[1]
         return terms
 
     @ti.func
-    def viscous_pair(
-        self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, f, grad, vol_j
-    ):
-        """:meth:`force_pair`'s viscous terms, the liquid's and the artificial (``f = F(r)``
-        of the Wendland function, ``grad = f x_ij``)."""
+    def viscous_pair(self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, v_ij):
+        """:meth:`force_pair`'s viscous coefficients ``[a, b]``: the share ``V_j F (a x_ij +
+        b v_ij)`` of the artificial viscosity (along ``x_ij``) and the liquid's (along
+        ``v_ij``)."""
         h = params.h[None]
         gi = state.group[i]
-        v_ij = state.v[i] - state.v[j]
         inv_soft = 1.0 / (r2 + VISCOUS_ETA * VISCOUS_ETA * h * h)
         mu = 2.0 * params.viscosity[gi]
         if ti.static(self.several_liquids):
             mu = params.viscosity[gi] + params.viscosity[state.group[j]]
         art = params.alpha[None] * h * params.c0[gi] * params.reference_density[gi]
-        return (vol_j * inv_soft) * (mu * f * r2 * v_ij + art * v_ij.dot(x_ij) * grad)
+        return inv_soft * ti.Vector([art * v_ij.dot(x_ij), mu * r2])
 
     @ti.func
     def continuity_pair(self, state: ti.template(), params: ti.template(), i, j, x_ij, r2):
@@ -259,7 +262,6 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
             rho_j = ti.select(fluid, rho_j + gap, ti.select(solid, state.rho[i], rho_j))
         if ti.static(self.several_liquids):  # another liquid, or a wall: by its volume
             rho_j = ti.select((not fluid) | (gj != gi), state.rho[i], rho_j)
-        rate = rho_j * vol_j * v_ij.dot(half)
         c0 = params.c0[gi]  # density diffusion, within one liquid:
         jump = state.rho[i] - state.rho[j] - gap  # of the excesses over the references
         hydro = params.reference_density[gi] / (c0 * c0) * params.gravity[None].dot(half)
@@ -270,11 +272,9 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
                 cut = ti.min(state.div[i], state.div[j]) < params.cut_div[None]
             linear = (state.grad_rho[i] + state.grad_rho[j]).dot(half)
             diff = ti.select(cut, 2.0 * jump - linear, diff)
-        diffusion = params.delta[None] * h * c0 * vol_j * diff
-        # (the groups compared here even for one liquid: without the test the compiler
-        # reassociates the scalar walk's sums, and their bits move)
-        rate += ti.select(fluid & (gj == gi), diffusion, 0.0)
-        return f * rate
+        diffusion = ti.select(fluid & (not self.other_group(params, gi, gj)), diff, 0.0)
+        rate = rho_j * v_ij.dot(half) + params.delta[None] * h * c0 * diffusion
+        return (f * vol_j) * rate
 
     @ti.func
     def floor_term(

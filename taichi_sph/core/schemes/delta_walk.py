@@ -7,7 +7,7 @@ import taichi as ti
 
 from ..fields import WALL
 from ..hashing import BUCKETS
-from ..neighbours import TOGETHER, for_each_candidate
+from ..neighbours import for_each_candidate
 from ..sight import blocked, near_obstacle, sees_wall
 
 DENSE_BUCKETS = 4
@@ -26,8 +26,8 @@ class DeltaPairWalk:
         terms load every field straight (several liquids load through their groups, and
         the sight test loops over the obstacles' segments: both stay scalar), and where the
         spatial hash is dense (``params.dense_cells``), so that a row of five cells is one
-        run; in shared buckets each cell is a run of about two candidates, of which a chunk
-        computes 16 (the Lobovsky tank's 12,800 particles stepped 2.4 times slower so)."""
+        run (in shared buckets each cell is a run of about two candidates, of which a chunk
+        would compute 16: the Lobovsky tank's 12,800 particles stepped 2.4 times slower so)."""
         cpu = ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
         return cpu and params.dense_cells and self.loads_straight(params.solutes)
 
@@ -56,21 +56,6 @@ class DeltaPairWalk:
         """``task``'s sum over particle ``i``'s pairs, in :meth:`chunked`'s walk."""
         chunked = ti.static(self.chunked(params))
         for_each_candidate(grid, self, state, params, i, task, acc, chunked)
-
-    @ti.func
-    def pairs_together(
-        self,
-        grid: ti.template(),
-        state: ti.template(),
-        params: ti.template(),
-        i,
-        task: ti.template(),
-        acc: ti.template(),
-    ):
-        """:meth:`pairs` for a task of one sum (the continuity's), whose chunked walk takes
-        the rows of cells together (:data:`~taichi_sph.core.chunks.TOGETHER`)."""
-        walk = ti.static(TOGETHER if self.chunked(params) else False)
-        for_each_candidate(grid, self, state, params, i, task, acc, walk)
 
     @ti.func
     def add_pair(
