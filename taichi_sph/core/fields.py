@@ -29,7 +29,7 @@ VECTOR, REAL, INT = "vector", "real", "int"
 READ_AHEAD = 15
 """Entries every per-particle field holds past its ``capacity``, never written (zero): a
 chunk of the neighbour visitor's chunked walk (:func:`~taichi_sph.core.neighbours.
-for_each_candidate`) reads up to that many past a run's end, the last run's included."""
+for_each_candidate`) reads up to that many past a row's end, the last row's included."""
 
 
 @dataclass(frozen=True)
