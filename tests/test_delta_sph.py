@@ -427,3 +427,33 @@ def test_the_wall_function_acts_on_the_obstacles_faces_too(ti_f64):
     assert relative(wall.accelerations() - free.accelerations(), want - faces + blind) > 0.01
     floor = wall.masses() @ wall_shear(x, v, *box, H, DX, nu, walls=("floor",))
     assert relative(wall.floor_force() - free.floor_force(), floor) < 1e-10
+
+
+def test_the_wendland_functions_vanish_outside_the_support_without_a_branch(ti_f64):
+    """The device's Wendland functions (``s = max(1 - q/2, 0)``, no test of ``q < 2``) against
+    the oracle's inside the support, and exactly zero at its edge and beyond it, out to the
+    separation that the chunked walk gives the candidates past a row's end (``BEYOND``)."""
+    from taichi_sph.core.chunks import BEYOND
+    from taichi_sph.core.wendland import grad_factor_wendland, w_wendland, wendland_pair
+
+    r = np.concatenate([np.linspace(0.0, 3.0 * H, 61), [2.0 * H, np.sqrt(BEYOND)]])
+    n = len(r)
+    at = ti.field(float, shape=n)
+    out = ti.field(float, shape=(n, 4))
+    at.from_numpy(r)
+
+    @ti.kernel
+    def evaluate(h: float):
+        for k in range(n):
+            pair = wendland_pair(at[k], h)
+            out[k, 0], out[k, 1] = w_wendland(at[k], h), grad_factor_wendland(at[k], h)
+            out[k, 2], out[k, 3] = pair[0], pair[1]
+
+    evaluate(H)
+    got = out.to_numpy()
+    w, f = wendland(r, H)
+    for column, expected in ((0, w), (1, f), (2, w), (3, f)):
+        assert np.max(np.abs(got[:, column] - expected)) <= 1e-12 * np.max(np.abs(expected))
+    outside = r >= 2.0 * H
+    assert np.count_nonzero(outside) > 10 and np.all(got[outside] == 0.0)
+    assert np.all(got[~outside, 0] > 0.0) and np.all(got[~outside, 1] < 0.0)
