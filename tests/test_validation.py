@@ -107,16 +107,16 @@ def test_lobovsky_coarse_impact_peak_and_energy(ti_f32):
     run = lobovsky.run_case(load_scene("lobovsky_2014"), [COARSE], compare_walls=False)["runs"][0]
     assert run["status"] == "completed"
     assert abs(run["sim_impact"] - run["exp_impact"]) <= 0.08  # 0.026 seen
-    assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.03 seen
+    assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.16 seen
     assert run["energy_rise"] <= 0.005  # 0.0016 seen
     assert run["energy_rise_with_elastic"] <= run["energy_rise"]  # 0.0015 seen
     # the plateau lies about 50 % above the experiment's at every resolution and setting
     # tried, where converged 2D computations put it (README, Validation); this pins where it
     # is, so that a change to it is seen. At 20 across it moves with the order of the pair
-    # sums alone: 0.862, 0.901 and 0.940 seen on successive walks (1.012 on one tried and
-    # dropped, and on the scalar walk of that code)
-    assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.940 seen
-    assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15  # 0.073 seen
+    # sums alone: 0.862, 0.901, 0.940 and 0.925 seen on successive walks (1.012 on one tried
+    # and dropped, and on the scalar walk of that code)
+    assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.925 seen
+    assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15  # 0.055 seen
 
 
 def test_energy_returned_from_compression_is_no_rise_of_the_total():

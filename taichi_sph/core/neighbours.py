@@ -232,9 +232,4 @@ def for_each_near_point(
     )
 
 
-__all__ = [
-    "for_each_candidate",
-    "for_each_ghost",
-    "for_each_near_point",
-    "for_each_neighbour",
-]
+__all__ = ["for_each_candidate", "for_each_ghost", "for_each_near_point", "for_each_neighbour"]
