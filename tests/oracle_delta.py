@@ -61,10 +61,19 @@ def sees_walls(xf, xw, face, obstacles):
     return np.where(has_face, front & in_sight(xf, point, obstacles), tank)
 
 
-def wall_states(xf, vf, rhof, pf, groupf, xw, rho0, c0, g, h, no_slip, face=None, obstacles=None):
-    """Each wall particle's pressure, density and velocity from the fluid (Adami et al.)."""
+def wall_normals(xw, face, box):
+    """Unit normals into the fluid: along an obstacle's particle's face vector, else back
+    into the tank ``box`` (``(lower, upper)``; diagonal past a corner), else none."""
+    way = np.where(np.any(face != 0, axis=1)[:, None], face, np.clip(xw, *box) - xw)
+    length = np.linalg.norm(way, axis=1)
+    return way / np.where(length > 0, length, 1.0)[:, None]
+
+
+def wall_states(xf, vf, rhof, pf, groupf, xw, rho0, c0, g, h, no_slip, face, box, obstacles=None):
+    """Each wall particle's pressure, density and velocity from the fluid (Adami et al.): the
+    fluid's Shepard velocity reversed (no slip) or mirrored in the wall (free slip)."""
     pw, rhow, vw = np.zeros(len(xw)), np.full(len(xw), rho0[0]), np.zeros((len(xw), 2))
-    face = np.zeros_like(xw) if face is None else face
+    normals = wall_normals(xw, face, box)
     for w in range(len(xw)):
         d = xw[w] - xf
         W, _ = wendland(np.linalg.norm(d, axis=1), h)
@@ -76,8 +85,9 @@ def wall_states(xf, vf, rhof, pf, groupf, xw, rho0, c0, g, h, no_slip, face=None
             rho_ref = np.sum(rho0[groupf] * W) / total
             c2 = np.sum(c0[groupf] ** 2 * W) / total
             rhow[w] = rho_ref + pw[w] / c2
-            if no_slip:
-                vw[w] = -(vf * W[:, None]).sum(axis=0) / total
+            shepard = (vf * W[:, None]).sum(axis=0) / total
+            n = normals[w]
+            vw[w] = -shepard if no_slip else shepard - 2.0 * (shepard @ n) * n
     return pw, rhow, vw
 
 
@@ -85,18 +95,19 @@ def rates(state, params):
     """Accelerations (N, 2) and density rates (N,) of the fluid particles.
 
     ``state``: fluid ``x, v, rho, group`` and walls ``xw``; ``params``: ``mass, rho0, c0, mu``
-    per group, ``g, h, dx, alpha, delta, no_slip``, ``renormalised`` (the diffusion's
-    ``psi`` from renormalised density gradients), ``cut`` (with it, only in the pairs where
-    either particle's ``div r``, ``state["div"]``, is below ``cut``) and, for the hydrostatic
-    subtraction, ``subtract, rho_h, lid``."""
+    per group, ``g, h, dx, alpha, delta, no_slip``, the tank's ``box`` ``(lower, upper)``,
+    ``renormalised`` (the diffusion's ``psi`` from renormalised density gradients), ``cut``
+    (with it, only in the pairs where either particle's ``div r``, ``state["div"]``, is below
+    ``cut``) and, for the hydrostatic subtraction, ``subtract, rho_h, lid``."""
     x, v, rho, grp = state["x"], state["v"], state["rho"], state["group"]
     m, rho0, c0, mu = params["mass"], params["rho0"], params["c0"], params["mu"]
     g, h, dx = np.asarray(params["g"]), params["h"], params["dx"]
     p = c0[grp] ** 2 * (rho - rho0[grp])
     xw = state["xw"]
     face, obstacles = state.get("face", np.zeros_like(xw)), params.get("obstacles")
+    box = params["box"]
     pw, rhow, vw = wall_states(
-        x, v, rho, p, grp, xw, rho0, c0, g, h, params["no_slip"], face, obstacles
+        x, v, rho, p, grp, xw, rho0, c0, g, h, params["no_slip"], face, box, obstacles
     )
     n = len(x)
     X = np.concatenate([x, xw])
@@ -136,14 +147,13 @@ def rates(state, params):
         for j in np.nonzero(near)[0]:
             grad = F[j] * d[j]
             s += -(p[i] - bg[i] + P[j] - bg[j]) * VOL[j] * grad
-            if not wall[j] or params["no_slip"]:
-                vij = v[i] - V[j]
-                soft = r2[j] + (ETA * h) ** 2
-                gj = grp[j] if not wall[j] else grp[i]
-                mu_ij = mu[grp[i]] + (mu[gj] if not wall[j] else mu[0])
-                s += VOL[j] * mu_ij * F[j] * r2[j] / soft * vij
-                art = params["alpha"] * h * c0[grp[i]] * rho0[grp[i]]
-                s += VOL[j] * art * (vij @ d[j]) / soft * grad
+            vij = v[i] - V[j]  # a wall's: its mirrored velocity
+            soft = r2[j] + (ETA * h) ** 2
+            gj = grp[j] if not wall[j] else grp[i]
+            mu_ij = mu[grp[i]] + (mu[gj] if not wall[j] else mu[0])
+            s += VOL[j] * mu_ij * F[j] * r2[j] / soft * vij
+            art = params["alpha"] * h * c0[grp[i]] * rho0[grp[i]]
+            s += VOL[j] * art * (vij @ d[j]) / soft * grad
             # density rate: a wall's own velocity is zero
             vij = v[i] - (0.0 if wall[j] else v[j])
             own = not wall[j] and grp[j] == grp[i]

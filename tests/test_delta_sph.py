@@ -124,6 +124,7 @@ def oracle_for(system, sight=True, renormalised=None):
             "alpha": sc.options.alpha,
             "delta": sc.options.delta,
             "no_slip": sc.no_slip,
+            "box": (system.spec.lower, system.spec.upper),
             "subtract": sc.subtract_hydrostatic,
             "renormalised": sc.renormalised if renormalised is None else renormalised,
             "cut": sc.options.cut_support if sc.cut and renormalised is None else None,
@@ -249,10 +250,7 @@ def test_rates_and_wall_states_match_the_oracle(
     tol = TOLERANCE[precision]
     assert relative(walls["p"], want["pw"]) < tol
     assert relative(walls["rho"], want["rhow"]) < tol
-    if wall_model == "no_slip":
-        assert relative(walls["v"], want["vw"]) < tol
-    else:
-        assert not np.any(walls["v"])
+    assert relative(walls["v"], want["vw"]) < tol
     assert relative(system.pressures(), want["p"]) < tol
     assert relative(system.accelerations(), want["a"]) < tol
     assert relative(density_rates(system), want["drho"]) < tol
@@ -457,3 +455,43 @@ def test_the_wendland_functions_vanish_outside_the_support_without_a_branch(ti_f
     outside = r >= 2.0 * H
     assert np.count_nonzero(outside) > 10 and np.all(got[outside] == 0.0)
     assert np.all(got[~outside, 0] > 0.0) and np.all(got[~outside, 1] < 0.0)
+
+
+def lone_particle(wall_model, velocity, steps):
+    """One fluid particle a spacing from the left wall of an empty tank, no gravity, at its
+    reference density and ``velocity``, stepped ``steps`` steps: its velocities (steps, 2)."""
+    system = ParticleSystem(
+        domain=((0.0, 0.0), (0.2, 0.15)),
+        smoothing_length=H,
+        groups=[LiquidGroup(name="water", reference_density=1000.0, sound_speed=12.0)],
+        gravity=(0.0, 0.0),
+        scheme="delta_sph",
+        particle_spacing=DX,
+        wall_model=wall_model,
+    )
+    system.add_particles(0, np.array([[DX, 0.05]]))
+    saved = system.restorable()
+    saved["velocities"] = np.array([velocity], dtype=np.float64)
+    system.restore(saved)
+    dt = system.stable_step().dt
+    out = []
+    for _ in range(steps):
+        system.step(dt)
+        out.append(system.velocities()[0].astype(np.float64))
+    return np.array(out)
+
+
+def test_a_lone_particle_by_a_free_slip_wall_stops_bouncing_and_slides_freely(ti_f64):
+    """A particle with no fluid beside it, thrown at a free-slip wall (0.6 m/s, 5 % of
+    ``c0``), bounces on the pressure its density builds against the wall's particles; the
+    artificial viscosity between it and their mirrored velocity damps the bounce (its speed
+    over the last 300 of 1,500 steps 0.19 of the throw; 0.99 when free-slip walls took no
+    part in the viscous terms, the undamped bounce of VALIDATION.md's energy event), and
+    leaves a slide along the wall alone (0.07 % lost in 300 steps; no slip takes 16 %)."""
+    bounce = lone_particle("free_slip", (-0.6, 0.0), 1500)
+    assert np.abs(bounce[-300:, 0]).max() < 0.25 * 0.6
+    assert np.abs(bounce[:, 1]).max() < 1e-12  # straight at the wall: no slide
+    slide = lone_particle("free_slip", (0.0, 0.6), 300)
+    assert abs(slide[-1, 1] - 0.6) < 0.005 * 0.6 and np.abs(slide[:, 0]).max() < 0.05
+    stuck = lone_particle("no_slip", (0.0, 0.6), 300)
+    assert stuck[-1, 1] < 0.9 * 0.6

@@ -27,11 +27,13 @@ With the Wendland C2 function ``W`` (support ``2h``, :mod:`taichi_sph.core.wendl
   ``sound_speed_factor sqrt(|g| H)`` with ``H`` its initial depth;
 - walls of dummy particles (Adami, Hu & Adams 2012), ``ceil(2h / dx)`` rows, whose pressure is
   extrapolated from the fluid with gravity, ``p_w = sum_f (p_f + rho_f g . x_wf) W_wf / sum_f
-  W_wf``, and density ``rho0 + p_w / c0^2``; with ``no_slip`` they move, for the viscous
-  terms, against the fluid's Shepard velocity (``-sum v_f W / sum W``), with ``free_slip``
-  they take no part in them, and with ``wall_function`` neither, but the fluid next to the
-  tank's walls and the obstacles' faces takes a smooth wall's shear stress from the law of the
-  wall (:mod:`taichi_sph.core.wall_function`); obstacles have rows of them behind every face, and
+  W_wf``, and density ``rho0 + p_w / c0^2``; for the viscous terms they move with the
+  fluid's Shepard velocity ``v~ = sum v_f W / sum W`` mirrored in the wall: with ``no_slip``
+  ``-v~``, with ``free_slip`` ``v~ - 2 (v~ . n) n`` (only its normal component reversed, so
+  that the artificial viscosity damps the motion into the wall, :mod:`.delta_walls`), and
+  with ``wall_function`` the same, the fluid next to the tank's walls and the obstacles'
+  faces taking a smooth wall's shear stress from the law of the wall
+  (:mod:`taichi_sph.core.wall_function`); obstacles have rows of them behind every face, and
   no pair interacts through an obstacle (:mod:`taichi_sph.core.sight`);
 - particle shifting, by the particle's own speed (Lind et al. 2012; Skillen et al. 2013) with
   the anti-clustering term of Sun et al. (2017, "delta-plus-SPH")::
@@ -66,10 +68,11 @@ from . import delta_setup
 from .base import Scheme
 from .delta_setup import DeltaOptions
 from .delta_terms import DeltaPairTerms
+from .delta_walls import DeltaWalls
 
 
 @ti.data_oriented
-class DeltaSPH(DeltaPairTerms, Scheme):
+class DeltaSPH(DeltaPairTerms, DeltaWalls, Scheme):
     """The delta-SPH scheme (see the module text)."""
 
     name = "delta_sph"
@@ -165,23 +168,6 @@ class DeltaSPH(DeltaPairTerms, Scheme):
         return delta_setup.elastic_energy(groups, self._speeds(groups), rho, masses, group, conc)
 
     # -- per particle --------------------------------------------------------------------------
-
-    @ti.func
-    def wall_state(self, state: ti.template(), params: ti.template(), grid: ti.template(), i):
-        """Wall particle ``i``'s pressure, density and (no slip) velocity from the fluid."""
-        acc = ti.Vector.zero(float, 6)
-        for_each_neighbour(grid, self, state, params, i, self.wall_term, acc)
-        p = ti.cast(0.0, float)
-        rho = params.reference_density[0]
-        v = ti.Vector.zero(float, 2)
-        if acc[3] > 0:
-            p = acc[0] / acc[3]
-            rho = acc[4] / acc[3] + p / (acc[5] / acc[3])
-            if ti.static(self.no_slip):
-                v = -ti.Vector([acc[1], acc[2]]) / acc[3]
-        state.p[i] = p
-        state.rho[i] = rho
-        state.v[i] = v
 
     @ti.func
     def pressure_of(self, state: ti.template(), params: ti.template(), i):

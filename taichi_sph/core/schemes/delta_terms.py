@@ -1,9 +1,9 @@
 """The pair terms of delta-SPH (:mod:`taichi_sph.core.schemes.delta_sph` has the
-equations): what each neighbour ``j`` adds to a wall particle's extrapolated state, to a fluid
-particle's acceleration, free-surface and shifting sums, and to its density rate. Each is a
-neighbour-visitor body: the wall's of :func:`~taichi_sph.core.neighbours.for_each_neighbour`,
-the force's and the continuity's of :func:`~taichi_sph.core.neighbours.for_each_candidate`
-(through :meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs`)."""
+equations): what each neighbour ``j`` adds to a fluid particle's acceleration, free-surface
+and shifting sums, and to its density rate (a wall particle's extrapolated state is
+:mod:`.delta_walls`'). Each is a neighbour-visitor body of
+:func:`~taichi_sph.core.neighbours.for_each_candidate` (through
+:meth:`~taichi_sph.core.schemes.delta_walk.DeltaPairWalk.pairs`)."""
 
 import taichi as ti
 
@@ -21,7 +21,7 @@ VISCOUS_ETA = 0.1
 @ti.data_oriented
 class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
     """The pair terms, a base of :class:`~taichi_sph.core.schemes.delta_sph.DeltaSPH` (whose
-    static ``no_slip`` and ``shifting`` flags they read)."""
+    static ``shifting`` flag they read)."""
 
     @ti.func
     def background(self, params: ti.template(), x):
@@ -121,23 +121,6 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         return w_wendland(ti.sqrt(r2), h)
 
     @ti.func
-    def wall_term(
-        self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
-    ):
-        """For wall particle ``i``: the weights of fluid particle ``j`` in its extrapolated
-        pressure, velocity and density (``acc``: [sum W (p + rho g . x_wf), sum W v (2),
-        sum W, sum W rho0, sum W c0^2])."""
-        if state.kind[j] != WALL:  # noqa: SIM102 (no short circuit: the sight test after)
-            if self.sees(state, params, i, j):
-                w = w_wendland(ti.sqrt(r2), params.h[None])
-                g = state.group[j]
-                p = state.p[j] + state.rho[j] * params.gravity[None].dot(x_ij)
-                c0 = params.c0[g]
-                v = state.v[j]
-                ref = self.reference_of(state, params, j)
-                acc += w * ti.Vector([p, v[0], v[1], 1.0, ref, c0 * c0])
-
-    @ti.func
     def force_term(
         self, state: ti.template(), params: ti.template(), i, j, x_ij, r2, flip, acc: ti.template()
     ):
@@ -177,14 +160,8 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         v_ij = state.v[i] - state.v[j]
         # the momentum's share, vf (a x_ij + b v_ij): pressure and artificial viscosity
         # along x_ij, the liquid's viscosity along v_ij
-        viscous = ti.Vector.zero(float, 2)
-        if ti.static(self.no_slip):
-            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
-        elif ti.static(self.chunked(params)):  # free slip: the walls take no part
-            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
-            viscous = ti.select(wall, ti.Vector.zero(float, 2), viscous)
-        elif not wall:  # (a scalar loop skips the arithmetic)
-            viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
+        # (a wall by the velocity it carries for them: delta_walls)
+        viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
         s = vf * ((viscous[0] - p_ij) * x_ij + viscous[1] * v_ij)
         terms = ti.Vector.zero(float, self.force_width)
         terms[0], terms[1], terms[2] = s[0], s[1], -vf * r2  # ..., div r
