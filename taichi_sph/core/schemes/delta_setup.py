@@ -156,11 +156,11 @@ def _heights(x: np.ndarray, gravity) -> tuple[np.ndarray, np.ndarray]:
 
 def liquid_depths(x: np.ndarray, group: np.ndarray, n_groups: int, gravity, dx: float):
     """Each group's initial depth ``H`` (m): the height its particles span along gravity plus
-    a spacing (NaN for a group without particles; gravity must not be zero)."""
-    heights, _ = _heights(np.asarray(x, dtype=np.float64), gravity)
+    a spacing (NaN for a group without particles, and for all without gravity)."""
     out = np.full(n_groups, np.nan)
+    heights = _heights(np.asarray(x, dtype=np.float64), gravity)[0] if np.any(gravity) else []
     for g in range(n_groups):
-        mine = heights[np.asarray(group) == g]
+        mine = heights[np.asarray(group) == g] if len(heights) else []
         if len(mine):
             out[g] = float(mine.max() - mine.min()) + dx
     return out
