@@ -89,7 +89,7 @@ def test_hydrostatic_coarse_tank_with_delta_sph_is_hydrostatic(ti_f32):
     assert figures["floor force vs weight, relative error"] <= 0.005  # 0.0003 seen
     assert figures["pressure vs rho0 g depth below 3 spacings, worst relative error"] <= 0.02
     assert figures["largest speed at the end / sqrt(g D)"] <= 0.02  # 0.009 seen after 0.8 s
-    assert figures["surface height spread / spacing"] <= 0.2  # 0.024 seen
+    assert figures["surface height spread / spacing"] <= 0.2  # 0.025 seen
     assert result["runs"][0]["pressure_slope_ratio"] == pytest.approx(1.0, abs=0.02)  # 1.009
 
 
@@ -97,8 +97,8 @@ def test_martin_moyce_coarse_front_with_delta_sph(ti_f32):
     scene = scheme_scene("martin_moyce", "delta_sph", [])
     run = martin_moyce.run_case(scene, [COARSE], compare_walls=False)["runs"][0]
     assert run["status"] == "completed" and run["wall_model"] == "free_slip"
-    assert run["rms"] <= 0.12  # 0.105 seen; 0.127 at 40 across (README)
-    assert abs(run["slope"] / run["experiment_slope"] - 1) <= 0.06  # 0.015 seen
+    assert run["rms"] <= 0.12  # 0.102 seen; 0.127 at 40 across (README)
+    assert abs(run["slope"] / run["experiment_slope"] - 1) <= 0.06  # 0.009 seen
     assert run["ritter_excess"] < 0.0
     assert np.all(np.diff(run["Z"]) > -0.05)
 
@@ -106,17 +106,18 @@ def test_martin_moyce_coarse_front_with_delta_sph(ti_f32):
 def test_lobovsky_coarse_impact_peak_and_energy(ti_f32):
     run = lobovsky.run_case(load_scene("lobovsky_2014"), [COARSE], compare_walls=False)["runs"][0]
     assert run["status"] == "completed"
-    assert abs(run["sim_impact"] - run["exp_impact"]) <= 0.08  # 0.026 seen
-    assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.16 seen
-    assert run["energy_rise"] <= 0.005  # 0.0016 seen
-    assert run["energy_rise_with_elastic"] <= run["energy_rise"]  # 0.0015 seen
+    assert abs(run["sim_impact"] - run["exp_impact"]) <= 0.08  # 0.017 seen
+    assert abs(run["sim_second_peak_time"] - run["exp_second_peak_time"]) <= 0.25  # 0.12 seen
+    assert run["energy_rise"] <= 0.005  # 0.00055 seen
+    assert run["energy_rise_with_elastic"] <= run["energy_rise"]  # 0.00044 seen
     # the plateau lies about 50 % above the experiment's at every resolution and setting
     # tried, where converged 2D computations put it (README, Validation); this pins where it
     # is, so that a change to it is seen. At 20 across it moves with the order of the pair
     # sums alone: 0.862, 0.901, 0.940 and 0.925 seen on successive walks (1.012 on one tried
-    # and dropped, and on the scalar walk of that code)
-    assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.925 seen
-    assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15  # 0.055 seen
+    # and dropped, and on the scalar walk of that code); 0.845 with the free-slip walls in
+    # the viscous terms
+    assert 0.75 <= run["sim_plateau"] <= 1.0  # 0.845 seen
+    assert abs(run["sim_plateau"] / run["two_d_plateau"] - 1) <= 0.15  # 0.036 seen
 
 
 def test_energy_returned_from_compression_is_no_rise_of_the_total():
@@ -172,8 +173,8 @@ def test_lock_exchange_coarse_fronts_run_at_one_speed(ti_f32):
     run = result["runs"][0]
     assert run["status"] == "completed" and run["particles"] == 800
     heavy, light = run["froude"]["heavy"], run["froude"]["light"]
-    assert 0.33 <= heavy <= 0.52 and 0.33 <= light <= 0.52  # 0.375 and 0.419 seen
-    # 0.378 / 0.410 with diffusion = "hydrostatic" (the default before); 0.471 / 0.471 at 40
+    assert 0.33 <= heavy <= 0.52 and 0.33 <= light <= 0.52  # 0.388 and 0.395 seen
+    # 0.378 / 0.410 with diffusion = "hydrostatic" (the default before); 0.469 / 0.485 at 40
     assert abs(heavy - light) <= 0.05
     assert np.all(np.diff(run["heavy_front"]) > -0.01)  # the fronts only advance
 
