@@ -162,6 +162,8 @@ class DeltaPairTerms(DeltaGradients, DeltaPairWalk):
         # along x_ij, the liquid's viscosity along v_ij
         # (a wall by the velocity it carries for them: delta_walls)
         viscous = self.viscous_pair(state, params, i, j, x_ij, r2, v_ij)
+        if ti.static(params.solids and not self.no_slip):  # a solid has no normal to mirror in
+            viscous = ti.select(wall & (params.solid[gj] != 0), ti.Vector.zero(float, 2), viscous)
         s = vf * ((viscous[0] - p_ij) * x_ij + viscous[1] * v_ij)
         terms = ti.Vector.zero(float, self.force_width)
         terms[0], terms[1], terms[2] = s[0], s[1], -vf * r2  # ..., div r

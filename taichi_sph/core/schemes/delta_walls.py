@@ -12,7 +12,9 @@ fluid in their support at each step:
   between fluid particles; a fluid particle alone by a wall had bounced on it undamped,
   VALIDATION.md). ``n`` points from the wall into the fluid: an obstacle's particle's
   ``face`` vector, a tank wall's way back into the box (``clamp(x, lower, upper) - x``,
-  diagonal at the corners), none for a dissolving solid's particles (then ``v~``).
+  diagonal at the corners). A dissolving solid's particles have no normal (their ``v~`` is
+  kept): with ``free_slip`` and ``wall_function`` they take no part in the viscous terms, as
+  all walls did before (:meth:`~.delta_terms.DeltaPairTerms.force_pair`).
 
 The tank's walls are at rest; nothing here moves them."""
 
