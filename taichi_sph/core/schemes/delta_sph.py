@@ -30,7 +30,8 @@ With the Wendland C2 function ``W`` (support ``2h``, :mod:`taichi_sph.core.wendl
   W_wf``, and density ``rho0 + p_w / c0^2``; for the viscous terms they move with the
   fluid's Shepard velocity ``v~ = sum v_f W / sum W`` mirrored in the wall: with ``no_slip``
   ``-v~``, with ``free_slip`` ``v~ - 2 (v~ . n) n`` (only its normal component reversed, so
-  that the artificial viscosity damps the motion into the wall, :mod:`.delta_walls`), and
+  that the artificial viscosity damps the motion into the wall, :mod:`.delta_walls`; a
+  dissolving solid's particles have no normal and stay out of them), and
   with ``wall_function`` the same, the fluid next to the tank's walls and the obstacles'
   faces taking a smooth wall's shear stress from the law of the wall
   (:mod:`taichi_sph.core.wall_function`); obstacles have rows of them behind every face, and
