@@ -158,11 +158,12 @@ def liquid_depths(x: np.ndarray, group: np.ndarray, n_groups: int, gravity, dx: 
     """Each group's initial depth ``H`` (m): the height its particles span along gravity plus
     a spacing (NaN for a group without particles, and for all without gravity)."""
     out = np.full(n_groups, np.nan)
-    heights = _heights(np.asarray(x, dtype=np.float64), gravity)[0] if np.any(gravity) else []
-    for g in range(n_groups):
-        mine = heights[np.asarray(group) == g] if len(heights) else []
-        if len(mine):
-            out[g] = float(mine.max() - mine.min()) + dx
+    if np.any(gravity):  # (no height along no direction)
+        heights, _ = _heights(np.asarray(x, dtype=np.float64), gravity)
+        for g in range(n_groups):
+            mine = heights[np.asarray(group) == g]
+            if len(mine):
+                out[g] = float(mine.max() - mine.min()) + dx
     return out
 
 
